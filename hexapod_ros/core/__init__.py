@@ -1,0 +1,1 @@
+"""The pure core: robot geometry, kinematics, trajectories, gaits and PID (numpy only, no ROS)."""

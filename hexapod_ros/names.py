@@ -1,0 +1,97 @@
+"""One module of names: legs, joints, links, topics, frames and node names.
+
+Every node, the simulator and the tests import their names from here, so a name is spelled
+once.  Leg numbering follows the paper's code, seen from above with x forward and y left
+(REP 103)::
+
+          front (+x)
+        5 ------- 0
+        |         |
+        4    O    1        left (+y) is on the 3-4-5 side
+        |         |
+        3 ------- 2
+          rear (-x)
+
+Legs 0, 1, 2 are on the right (y < 0), legs 3, 4, 5 on the left.  Segment j = 1 is the
+coxa, 2 the femur, 3 the tibia.  Joint ``joint{k}_{j}`` is the joint that moves segment j
+of leg k; its command topic is ``/hexapod/joint{k}_{j}_position_controller/command``.
+"""
+
+from __future__ import annotations
+
+NUM_LEGS = 6
+JOINTS_PER_LEG = 3
+NUM_JOINTS = NUM_LEGS * JOINTS_PER_LEG
+
+LEG_NAMES = (
+    'right_front',
+    'right_middle',
+    'right_rear',
+    'left_rear',
+    'left_middle',
+    'left_front',
+)
+SEGMENTS = ('coxa', 'femur', 'tibia')
+TRIPODS = ((0, 2, 4), (1, 3, 5))
+
+
+def joint_name(leg: int, segment: int) -> str:
+    """URDF joint name of leg ``leg`` (0..5), segment ``segment`` (1 coxa, 2 femur, 3 tibia)."""
+    return f'joint{leg}_{segment}'
+
+
+def link_name(leg: int, segment_name: str) -> str:
+    """URDF link name, e.g. ``leg0_coxa``, ``leg0_femur``, ``leg0_tibia``, ``leg0_foot``."""
+    return f'leg{leg}_{segment_name}'
+
+
+#: The 18 joint names, leg-major: joint0_1, joint0_2, joint0_3, joint1_1, ...
+JOINT_NAMES = tuple(
+    joint_name(k, j) for k in range(NUM_LEGS) for j in range(1, JOINTS_PER_LEG + 1)
+)
+FOOT_LINKS = tuple(link_name(k, 'foot') for k in range(NUM_LEGS))
+BASE_LINK = 'base_link'
+ODOM_FRAME = 'odom'
+GROUND_FRAME = 'hexapod_ground'
+IMU_SITE = 'imu'
+
+PACKAGE = 'hexapod_ros'
+XACRO_FILE = 'hexapod.urdf.xacro'
+
+# Node names (defaults; a user may remap them).
+TELEOP_NODE = 'teleop'
+GAIT_NODE = 'gait'
+IK_NODE = 'ik'
+JOINT_PUBLISHER_NODE = 'joint_publisher'
+SIM_NODE = 'mujoco_sim'
+
+
+def command_topic(leg: int, segment: int) -> str:
+    """The user-facing ``std_msgs/Float64`` command topic of one joint [rad]."""
+    return f'/hexapod/joint{leg}_{segment}_position_controller/command'
+
+
+COMMAND_TOPICS = tuple(
+    command_topic(k, j) for k in range(NUM_LEGS) for j in range(1, JOINTS_PER_LEG + 1)
+)
+
+# User-facing topics (INTERFACES.md).
+JOINT_STATES_TOPIC = '/joint_states'
+CLOCK_TOPIC = '/clock'
+ODOM_TOPIC = '/hexapod/odom'
+CMD_VEL_TOPIC = '/hexapod/cmd_vel'
+ROBOT_DESCRIPTION_TOPIC = '/robot_description'
+IMU_TOPIC = '/hexapod/imu'
+FOOT_CONTACTS_TOPIC = '/hexapod/foot_contacts'
+
+# Internal topics between the nodes.
+#: geometry_msgs/PoseStamped: the commanded body pose (offset [m], attitude) from teleop.
+BODY_POSE_TOPIC = '/hexapod/body_pose_cmd'
+#: std_msgs/String: the gait pattern chosen in teleop.
+GAIT_PATTERN_TOPIC = '/hexapod/gait_pattern'
+#: geometry_msgs/Twist: fastest twist the gait can follow with its current parameters.
+MAX_VELOCITY_TOPIC = '/hexapod/gait/max_velocity'
+#: geometry_msgs/PoseArray: the six foot targets in the ground frame O [m].
+FOOT_TARGETS_TOPIC = '/hexapod/foot_targets'
+#: sensor_msgs/JointState: the 18 joint angles computed by the IK node [rad].
+JOINT_TARGETS_TOPIC = '/hexapod/joint_targets'

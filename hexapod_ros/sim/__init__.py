@@ -1,0 +1,1 @@
+"""MuJoCo model building and stepping, usable without ROS."""
