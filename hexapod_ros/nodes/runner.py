@@ -1,0 +1,30 @@
+"""``main()`` for every node: init, spin, and a clean shutdown on Ctrl-C or SIGTERM."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from hexapod_ros.ros_env import localhost_only
+
+
+def run(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> None:
+    """Create the node after ``rclpy.init``, spin it, and always tear down."""
+    localhost_only()
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = make_node()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            close = getattr(node, 'close', None)
+            if callable(close):
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
