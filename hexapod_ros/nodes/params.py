@@ -130,7 +130,7 @@ def check_value(spec: ParamSpec, value: Any) -> str | None:
     return None
 
 
-CrossCheck = Callable[[Mapping[str, Value]], str | None]
+CrossCheck = Callable[[dict[str, Value], set[str]], str | None]
 Apply = Callable[[Mapping[str, Value]], None]
 
 
@@ -138,7 +138,7 @@ class ParameterGuard:
     """Validates parameter changes on ``node`` and applies the accepted ones.
 
     :param cross_check: gets the full proposed parameter set (current values updated with the
-        change) and returns a reason to refuse it, or None.
+        change) and the names being changed, and returns a reason to refuse it, or None.
     :param apply: gets only the changed names and values, after rclpy stored them.
     """
 
@@ -168,6 +168,7 @@ class ParameterGuard:
 
     def _on_set(self, params: list[Parameter]) -> SetParametersResult:
         proposed = self.current()
+        changing = set()
         for p in params:
             spec = self._specs.get(p.name)
             if spec is None:
@@ -176,8 +177,9 @@ class ParameterGuard:
             if reason:
                 return self._refuse(reason)
             proposed[p.name] = p.value
-        if self._cross_check is not None:
-            reason = self._cross_check(proposed)
+            changing.add(p.name)
+        if self._cross_check is not None and changing:
+            reason = self._cross_check(proposed, changing)
             if reason:
                 return self._refuse(reason)
         return SetParametersResult(successful=True)

@@ -8,12 +8,13 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from hexapod_ros.ros_env import localhost_only
-
 
 def run(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> None:
-    """Create the node after ``rclpy.init``, spin it, and always tear down."""
-    localhost_only()
+    """Create the node after ``rclpy.init``, spin it, and always tear down.
+
+    The environment (ROS_DOMAIN_ID, discovery range) is the caller's: nodes started one by one
+    with ``ros2 run`` must share a domain, so only scripts and tests choose one.
+    """
     rclpy.init(args=args)
     node = None
     try:

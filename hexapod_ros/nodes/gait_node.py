@@ -1,0 +1,146 @@
+"""``gait``: the gait pattern, its phase, and the six foot trajectories.
+
+Follows ``/hexapod/cmd_vel`` (geometry_msgs/Twist: linear.x, linear.y [m/s], angular.z
+[rad/s], body frame) with the :class:`~hexapod_ros.core.gait.GaitEngine`: cycloid swing
+(paper Eq. 11) and straight stance, tripod / ripple / wave patterns.  Publishes, at ``rate``
+(in the node's clock, i.e. sim time when ``use_sim_time`` is set):
+
+- ``/hexapod/foot_targets`` (geometry_msgs/PoseArray, frame ``hexapod_ground``): the six foot
+  positions [m] in the ground frame O, leg k at index k (orientations unused, identity);
+- ``/hexapod/gait/max_velocity`` (geometry_msgs/Twist, latched): the fastest forward, sideways
+  and turning twist the gait can follow with its current parameters.
+
+If no twist arrives for ``cmd_vel_timeout`` seconds the robot is brought to a stop.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from geometry_msgs.msg import Pose, PoseArray, Twist
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from hexapod_ros import names
+from hexapod_ros.core.gait import PATTERNS, GaitEngine
+from hexapod_ros.core.kinematics import DEFAULT_STANCE_RADIUS, Kinematics
+from hexapod_ros.core.robot_model import default_geometry
+from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare
+from hexapod_ros.nodes.qos import LATCHED, STREAM
+from hexapod_ros.nodes.runner import run
+
+SPECS = (
+    ParamSpec('step_length', 0.08, 'longest stride of one foot in one stance', 'm', 0.0, 0.14),
+    ParamSpec('step_height', 0.04, 'swing apex height above the ground', 'm', 0.0, 0.1),
+    ParamSpec('smooth_factor', 4, 'keyframes per half step (the paper\'s s)', '', 2, 64),
+    ParamSpec('cycle_time', 1.0, 'duration of one gait cycle', 's', 0.3, 10.0),
+    ParamSpec('rate', 100.0, 'foot target stream rate', 'Hz', 20.0, 500.0),
+    ParamSpec('cmd_vel_timeout', 0.5, 'stop if no twist arrives for this long (0: never)', 's',
+              0.0, 60.0),
+    ParamSpec('stance_radius', DEFAULT_STANCE_RADIUS,
+              'neutral foot distance from the coxa axis', 'm', 0.05, 0.5, read_only=True),
+)
+ENGINE_PARAMS = ('step_length', 'step_height', 'smooth_factor', 'cycle_time')
+MAX_DT = 0.1  # [s] a longer gap in the clock (paused sim) is not integrated in one tick
+
+
+class GaitNode(Node):
+    """Turns twist commands into foot targets (see the module docstring)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(names.GAIT_NODE, **kwargs)
+        self._values = declare(self, SPECS)
+        kin = Kinematics(default_geometry())
+        self._engine = GaitEngine(
+            kin.neutral_feet(float(self._values['stance_radius'])),
+            **{n: self._values[n] for n in ENGINE_PARAMS},
+        )
+        self.bad_messages = 0
+        self._commanded = np.zeros(3)
+        self._last_cmd_time = None
+        self._last_tick = None
+        self._feet_pub = self.create_publisher(PoseArray, names.FOOT_TARGETS_TOPIC, STREAM)
+        self._max_pub = self.create_publisher(Twist, names.MAX_VELOCITY_TOPIC, LATCHED)
+        self.create_subscription(Twist, names.CMD_VEL_TOPIC, self._on_cmd_vel, STREAM)
+        self.create_subscription(String, names.GAIT_PATTERN_TOPIC, self._on_pattern, LATCHED)
+        self._guard = ParameterGuard(self, SPECS, self._apply)
+        self._timer = self.create_timer(1.0 / float(self._values['rate']), self._tick)
+        self._publish_max_twist()
+
+    @property
+    def engine(self) -> GaitEngine:
+        return self._engine
+
+    def _apply(self, changed: Mapping[str, Value]) -> None:
+        self._values.update(changed)
+        engine_changes = {n: changed[n] for n in ENGINE_PARAMS if n in changed}
+        if engine_changes:
+            self._engine.set_params(**engine_changes)
+            self._publish_max_twist()
+        if 'rate' in changed:
+            self.destroy_timer(self._timer)
+            self._timer = self.create_timer(1.0 / float(self._values['rate']), self._tick)
+
+    def _publish_max_twist(self) -> None:
+        vx, vy, wz = (float(a) for a in self._engine.max_twist())
+        msg = Twist()
+        msg.linear.x, msg.linear.y, msg.angular.z = vx, vy, wz
+        self._max_pub.publish(msg)
+
+    def _on_cmd_vel(self, msg: Twist) -> None:
+        twist = np.array([msg.linear.x, msg.linear.y, msg.angular.z])
+        if not np.all(np.isfinite(twist)):
+            self.bad_messages += 1
+            self.get_logger().warning(
+                f'dropped a non-finite twist ({self.bad_messages} bad messages so far)',
+                throttle_duration_sec=2.0)
+            return
+        self._engine.set_twist(*twist)
+        self._commanded = twist
+        self._last_cmd_time = self.get_clock().now()
+
+    def _on_pattern(self, msg: String) -> None:
+        if msg.data not in PATTERNS:
+            self.bad_messages += 1
+            self.get_logger().warning(
+                f'dropped unknown gait pattern {msg.data!r}; allowed: {", ".join(PATTERNS)}',
+                throttle_duration_sec=2.0)
+            return
+        if msg.data != self._engine.pattern_name:
+            self._engine.request_pattern(msg.data)
+            self.get_logger().info(f'gait pattern -> {msg.data} (switching at a safe phase)')
+            self._publish_max_twist()
+
+    def _tick(self) -> None:
+        now = self.get_clock().now()
+        if self._last_tick is None:
+            self._last_tick = now
+        dt = min(max((now - self._last_tick).nanoseconds * 1e-9, 0.0), MAX_DT)
+        self._last_tick = now
+        timeout = float(self._values['cmd_vel_timeout'])
+        if (timeout > 0 and self._last_cmd_time is not None
+                and (now - self._last_cmd_time).nanoseconds * 1e-9 > timeout):
+            if np.any(self._commanded != 0):
+                self.get_logger().warning(
+                    f'no {names.CMD_VEL_TOPIC} for {timeout:g} s: stopping')
+            self._engine.set_twist(0.0, 0.0, 0.0)
+            self._commanded = np.zeros(3)
+            self._last_cmd_time = None
+        feet = self._engine.step(dt)
+        msg = PoseArray()
+        msg.header.stamp = now.to_msg()
+        msg.header.frame_id = names.GROUND_FRAME
+        for x, y, z in feet.tolist():
+            pose = Pose()
+            pose.position.x, pose.position.y, pose.position.z = x, y, z
+            msg.poses.append(pose)
+        self._feet_pub.publish(msg)
+
+
+def main(args=None) -> None:
+    run(GaitNode, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,136 @@
+"""``ik``: body inverse kinematics (paper Eq. 1-4) and leg inverse kinematics (Eq. 5-10).
+
+Subscribes the six foot targets (``/hexapod/foot_targets``, ground frame O) and the commanded
+body pose (``/hexapod/body_pose_cmd``), and publishes the 18 joint angles [rad] as
+``/hexapod/joint_targets`` (sensor_msgs/JointState, names as in the URDF) for every foot-target
+message.
+
+Posture changes are blended: the body pose moves toward the command along a straight line in
+(x, y, z, roll, pitch, yaw) at no more than ``posture_rate_linear`` [m/s] and
+``posture_rate_angular`` [deg/s], during stance and swing alike; the feet stay where the gait
+puts them, so planted feet stay planted while the body moves.
+
+A leg whose target cannot be reached keeps its last valid angles, and the node warns
+(throttled) naming the leg and why; it never publishes NaN.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from geometry_msgs.msg import PoseArray, PoseStamped
+from rclpy.node import Node
+from rclpy.time import Time
+from sensor_msgs.msg import JointState
+
+from hexapod_ros import names
+from hexapod_ros.core.geometry import rpy_from_quat
+from hexapod_ros.core.kinematics import DEFAULT_BODY_HEIGHT, DEFAULT_STANCE_RADIUS, Kinematics
+from hexapod_ros.core.robot_model import default_geometry
+from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare
+from hexapod_ros.nodes.qos import LATCHED, STREAM
+from hexapod_ros.nodes.runner import run
+
+SPECS = (
+    ParamSpec('posture_rate_linear', 0.05, 'fastest body translation when the posture changes',
+              'm/s', 0.001, 1.0),
+    ParamSpec('posture_rate_angular', 20.0, 'fastest body rotation when the posture changes',
+              'deg/s', 0.1, 360.0),
+)
+
+
+def blend_pose(current: np.ndarray, target: np.ndarray, dt: float, rate_linear: float,
+               rate_angular: float) -> np.ndarray:
+    """Move a pose (x, y, z [m], roll, pitch, yaw [rad]) toward ``target`` for ``dt`` seconds.
+
+    All six coordinates move together along the straight line to the target, as fast as the
+    slower of the two rate limits allows [m/s, rad/s], and arrive exactly.
+    """
+    delta = target - current
+    need = max(np.linalg.norm(delta[:3]) / rate_linear, np.linalg.norm(delta[3:]) / rate_angular)
+    if need <= dt or need == 0.0:
+        return target.copy()
+    return current + delta * (dt / need)
+
+
+class IKNode(Node):
+    """Foot targets and body pose in, 18 joint angles out (see the module docstring)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(names.IK_NODE, **kwargs)
+        self._values = declare(self, SPECS)
+        self._kin = Kinematics(default_geometry())
+        self._target_pose = np.array([0.0, 0.0, DEFAULT_BODY_HEIGHT, 0.0, 0.0, 0.0])
+        self._pose = None  # blended pose, set from the first command or the first solve
+        self._last_stamp: Time | None = None
+        neutral = self._kin.neutral_feet(DEFAULT_STANCE_RADIUS)
+        start = self._kin.solve(neutral, self._target_pose[:3], self._target_pose[3:])
+        self._last_angles = np.where(start.ok[:, None], start.angles, 0.0)
+        self.bad_messages = 0
+        self.unreachable = 0
+        self._pub = self.create_publisher(JointState, names.JOINT_TARGETS_TOPIC, STREAM)
+        self.create_subscription(PoseArray, names.FOOT_TARGETS_TOPIC, self._on_feet, STREAM)
+        self.create_subscription(PoseStamped, names.BODY_POSE_TOPIC, self._on_pose, LATCHED)
+        self._guard = ParameterGuard(self, SPECS, self._values.update)
+
+    @property
+    def body_pose(self) -> np.ndarray | None:
+        """The blended body pose (x, y, z [m], roll, pitch, yaw [rad]) last used."""
+        return None if self._pose is None else self._pose.copy()
+
+    def _drop(self, what: str) -> None:
+        self.bad_messages += 1
+        self.get_logger().warning(
+            f'dropped {what} ({self.bad_messages} bad messages so far)',
+            throttle_duration_sec=2.0)
+
+    def _on_pose(self, msg: PoseStamped) -> None:
+        p, q = msg.pose.position, msg.pose.orientation
+        xyz = np.array([p.x, p.y, p.z])
+        quat = np.array([q.x, q.y, q.z, q.w])
+        norm = np.linalg.norm(quat)
+        if not (np.all(np.isfinite(xyz)) and np.isfinite(norm) and norm > 1e-6):
+            self._drop('a body pose with non-finite values or a zero quaternion')
+            return
+        rpy = np.asarray(rpy_from_quat(quat / norm), float)
+        self._target_pose = np.concatenate([xyz, rpy])
+
+    def _on_feet(self, msg: PoseArray) -> None:
+        if len(msg.poses) != names.NUM_LEGS:
+            self._drop(f'foot targets with {len(msg.poses)} poses (expected {names.NUM_LEGS})')
+            return
+        feet = np.array([[p.position.x, p.position.y, p.position.z] for p in msg.poses])
+        if not np.all(np.isfinite(feet)):
+            self._drop('non-finite foot targets')
+            return
+        stamp = Time.from_msg(msg.header.stamp)
+        if self._pose is None or self._last_stamp is None:
+            self._pose = self._target_pose.copy()
+            dt = 0.0
+        else:
+            dt = min(max((stamp - self._last_stamp).nanoseconds * 1e-9, 0.0), 0.1)
+        self._last_stamp = stamp
+        self._pose = blend_pose(
+            self._pose, self._target_pose, dt, float(self._values['posture_rate_linear']),
+            np.radians(float(self._values['posture_rate_angular'])))
+        result = self._kin.solve(feet, self._pose[:3], self._pose[3:])
+        if not result.all_ok:
+            self.unreachable += 1
+            self.get_logger().warning(
+                'holding last valid angles: ' + '; '.join(result.describe()),
+                throttle_duration_sec=2.0)
+        self._last_angles = np.where(result.ok[:, None], result.angles, self._last_angles)
+        out = JointState()
+        out.header.stamp = msg.header.stamp
+        out.name = list(names.JOINT_NAMES)
+        out.position = self._last_angles.reshape(-1).tolist()
+        self._pub.publish(out)
+
+
+def main(args=None) -> None:
+    run(IKNode, args)
+
+
+if __name__ == '__main__':
+    main()
