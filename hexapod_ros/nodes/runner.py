@@ -22,6 +22,11 @@ def run(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> Non
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # A callback that was already running when SIGTERM shut the context down may fail to
+        # publish; that is the end of a normal shutdown, not an error.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             close = getattr(node, 'close', None)
