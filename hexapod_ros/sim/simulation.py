@@ -1,0 +1,349 @@
+"""Step the hexapod's MuJoCo model with PID effort control (no ROS).
+
+One :meth:`Simulation.control_step` is one control period (1/300 s by default): the PID torque
+is computed once from the current joint angles and velocities, written to the 18 motors and held
+over the model's ``n_substeps`` physics steps (one ``mj_step(..., nstep=n)`` call), as a
+ros_control effort controller holds its command between updates.
+
+Frames and conventions of the accessors:
+
+- joint arrays are (18,) in ``names.JOINT_NAMES`` order [rad, rad/s, N m];
+- world frame = MuJoCo's world, z up, the floor at z = 0 (the ``odom`` frame of the ROS side);
+- quaternions are (x, y, z, w), the ROS order (MuJoCo stores w, x, y, z);
+- state read after a step is of the end of the step, except what MuJoCo computes in its forward
+  pass (sensors, contacts, site positions), which is of the start of the last physics substep
+  (one substep, 0.83 ms at 300 Hz, earlier).
+
+Every accessor returns a copy: MuJoCo's arrays are live views that the next step overwrites.
+Real-time pacing is not done here (the ROS node paces with a timer); :meth:`run` is unpaced.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike
+
+from hexapod_ros import names
+from hexapod_ros.core.pid import PAPER_GAINS, PID
+from hexapod_ros.sim.model import HexapodModel
+
+#: Joint or base speed above which the state counts as diverged [rad/s or m/s].
+DEFAULT_MAX_SPEED = 100.0
+
+_DIVERGENCE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
+)
+
+
+def quat_xyzw_to_wxyz(q: ArrayLike) -> np.ndarray:
+    """(x, y, z, w) -> (w, x, y, z)."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([q[..., 3:], q[..., :3]], axis=-1)
+
+
+def quat_wxyz_to_xyzw(q: ArrayLike) -> np.ndarray:
+    """(w, x, y, z) -> (x, y, z, w)."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
+
+
+class Simulation:
+    """The hexapod in MuJoCo under 18 joint PID effort controllers.
+
+    :param hexapod_model: the compiled model (:func:`hexapod_ros.sim.model.build_model`).
+    :param kp, ki, kd: PID gains (scalars or (18,)); default the paper's 50, 0.01, 1.0.
+    :param i_clamp: limit of the PID integral term [N m]; ``None`` = the effort limit.
+    :param max_speed: a joint or base speed above this [rad/s, m/s] counts as diverged.
+    """
+
+    def __init__(
+        self,
+        hexapod_model: HexapodModel,
+        kp: ArrayLike = PAPER_GAINS.kp,
+        ki: ArrayLike = PAPER_GAINS.ki,
+        kd: ArrayLike = PAPER_GAINS.kd,
+        *,
+        i_clamp: ArrayLike | None = None,
+        max_speed: float = DEFAULT_MAX_SPEED,
+    ) -> None:
+        self.hm = hexapod_model
+        self.model = hexapod_model.model
+        self.data = mujoco.MjData(self.model)
+        self._scratch = mujoco.MjData(self.model)
+        self.pid = PID(
+            names.NUM_JOINTS,
+            kp,
+            ki,
+            kd,
+            effort_limit=hexapod_model.effort_limit,
+            i_clamp=i_clamp,
+        )
+        if not (max_speed > 0):
+            raise ValueError(f'max_speed must be > 0, got {max_speed}')
+        self.max_speed = float(max_speed)
+        self._qadr = hexapod_model.joint_qpos_adr
+        self._dadr = hexapod_model.joint_dof_adr
+        self._act = hexapod_model.actuator_ids
+        self._fq = hexapod_model.free_qpos_adr
+        self._fd = hexapod_model.free_dof_adr
+        self._targets = np.zeros(names.NUM_JOINTS)
+        self._tau = np.zeros(names.NUM_JOINTS)
+        self._force6 = np.zeros(6)
+        self.reset()
+
+    # ----------------------------------------------------------------------------- set-up
+    def reset(
+        self,
+        base_xyz: ArrayLike | None = None,
+        base_quat: ArrayLike = (0.0, 0.0, 0.0, 1.0),
+        joint_angles: ArrayLike | None = None,
+    ) -> None:
+        """Put the robot at rest in a pose and hold it.
+
+        :param base_xyz: (3,) ``base_link`` position in the world [m]; ``None`` =
+            :meth:`settle_height` of the pose (lowest sole on the floor), x = y = 0.
+            Ignored (with ``base_quat``) when the model's base is fixed.
+        :param base_quat: (4,) ``base_link`` orientation, (x, y, z, w).
+        :param joint_angles: (18,) joint angles [rad], also the new PID targets; ``None`` = 0.
+        :raises ValueError: a value is not finite or has the wrong shape.
+        """
+        q = (
+            np.zeros(names.NUM_JOINTS)
+            if joint_angles is None
+            else self._joint_vector(joint_angles, 'joint_angles')
+        )
+        quat = np.asarray(base_quat, dtype=float)
+        if quat.shape != (4,) or not np.all(np.isfinite(quat)) or np.linalg.norm(quat) < 1e-9:
+            raise ValueError(f'base_quat must be a finite non-zero (x, y, z, w), got {quat}')
+        quat = quat / np.linalg.norm(quat)
+        if base_xyz is None:
+            xyz = np.array([0.0, 0.0, self.settle_height(q, quat)])
+        else:
+            xyz = np.asarray(base_xyz, dtype=float)
+            if xyz.shape != (3,) or not np.all(np.isfinite(xyz)):
+                raise ValueError(f'base_xyz must be 3 finite numbers [m], got {xyz}')
+        d = self.data
+        mujoco.mj_resetData(self.model, d)
+        if not self.hm.fixed_base:
+            d.qpos[self._fq : self._fq + 3] = xyz
+            d.qpos[self._fq + 3 : self._fq + 7] = quat_xyzw_to_wxyz(quat)
+        d.qpos[self._qadr] = q
+        mujoco.mj_forward(self.model, d)
+        self.pid.reset()
+        self._targets[:] = q
+        self._tau[:] = 0.0
+
+    def settle_height(
+        self, joint_angles: ArrayLike, base_quat: ArrayLike = (0.0, 0.0, 0.0, 1.0)
+    ) -> float:
+        """Base height [m] that puts the lowest foot sole of this pose on the floor (z = 0).
+
+        Computed with ``mj_kinematics`` on a scratch copy (the simulation state is untouched).
+        """
+        q = self._joint_vector(joint_angles, 'joint_angles')
+        d = self._scratch
+        d.qpos[:] = self.model.qpos0
+        if not self.hm.fixed_base:
+            d.qpos[self._fq : self._fq + 3] = 0.0
+            d.qpos[self._fq + 3 : self._fq + 7] = quat_xyzw_to_wxyz(np.asarray(base_quat, float))
+        d.qpos[self._qadr] = q
+        mujoco.mj_kinematics(self.model, d)
+        base_z = d.xpos[self.hm.base_body_id, 2]
+        return float(base_z - d.site_xpos[self.hm.foot_site_ids, 2].min())
+
+    def _joint_vector(self, value: ArrayLike, what: str) -> np.ndarray:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+        if arr.shape != (names.NUM_JOINTS,) or not np.all(np.isfinite(arr)):
+            raise ValueError(
+                f'{what} must be {names.NUM_JOINTS} finite numbers [rad], '
+                f'got {np.asarray(value).shape}'
+            )
+        return arr
+
+    # ----------------------------------------------------------------------------- control
+    def set_targets(self, q: ArrayLike) -> bool:
+        """Set the 18 joint position targets [rad] (clipped to the URDF joint ranges, as
+        ros_control's position controllers enforce the limits).
+
+        :returns: False (and nothing changes) when ``q`` is not 18 finite numbers.
+        """
+        arr = np.asarray(q, dtype=float).reshape(-1)
+        if arr.shape != (names.NUM_JOINTS,) or not np.all(np.isfinite(arr)):
+            return False
+        np.clip(arr, self.hm.lower, self.hm.upper, out=self._targets)
+        return True
+
+    @property
+    def targets(self) -> np.ndarray:
+        """(18,) the current joint position targets [rad] (a copy)."""
+        return self._targets.copy()
+
+    def set_gains(
+        self, kp: ArrayLike | None = None, ki: ArrayLike | None = None, kd: ArrayLike | None = None
+    ) -> None:
+        """Change any PID gain (see :meth:`PID.set_gains`)."""
+        self.pid.set_gains(kp, ki, kd)
+
+    def set_friction(self, mu: float) -> None:
+        """Set the sliding friction coefficient of the floor and of every robot collision geom."""
+        if not (math.isfinite(mu) and mu >= 0):
+            raise ValueError(f'friction must be a finite number >= 0, got {mu}')
+        self.model.geom_friction[self.hm.contact_geom_ids, 0] = mu
+
+    def control_step(self) -> None:
+        """One control period: PID torque from the current state, then ``n_substeps`` physics
+        steps holding it."""
+        d = self.data
+        tau = self.pid.update(
+            self._targets, d.qpos[self._qadr], d.qvel[self._dadr], self.hm.control_period
+        )
+        self._tau[:] = tau
+        d.ctrl[self._act] = tau
+        mujoco.mj_step(self.model, d, nstep=self.hm.n_substeps)
+
+    def run(self, seconds: float) -> int:
+        """Unpaced: as many control steps as make ``seconds`` of sim time; returns the count."""
+        n = round(seconds / self.hm.control_period)
+        for _ in range(n):
+            self.control_step()
+        return n
+
+    # ----------------------------------------------------------------------------- state
+    @property
+    def time(self) -> float:
+        """Simulation time [s]."""
+        return float(self.data.time)
+
+    def joint_positions(self) -> np.ndarray:
+        """(18,) joint angles [rad]."""
+        return self.data.qpos[self._qadr].copy()
+
+    def joint_velocities(self) -> np.ndarray:
+        """(18,) joint velocities [rad/s]."""
+        return self.data.qvel[self._dadr].copy()
+
+    def joint_efforts(self) -> np.ndarray:
+        """(18,) joint torques the motors applied over the last control step [N m]."""
+        return self.data.qfrc_actuator[self._dadr].copy()
+
+    def commanded_efforts(self) -> np.ndarray:
+        """(18,) the PID output of the last control step [N m] (before MuJoCo's clamps)."""
+        return self._tau.copy()
+
+    def base_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """``base_link`` pose in the world: position (3,) [m], quaternion (x, y, z, w)."""
+        if self.hm.fixed_base:
+            b = self.hm.base_body_id
+            return self.data.xpos[b].copy(), quat_wxyz_to_xyzw(self.data.xquat[b])
+        qp = self.data.qpos
+        return qp[self._fq : self._fq + 3].copy(), quat_wxyz_to_xyzw(
+            qp[self._fq + 3 : self._fq + 7]
+        )
+
+    def base_rotation(self) -> np.ndarray:
+        """(3, 3) rotation of ``base_link`` into the world frame (columns = body axes)."""
+        if self.hm.fixed_base:
+            return self.data.xmat[self.hm.base_body_id].reshape(3, 3).copy()
+        mat = np.zeros(9)
+        mujoco.mju_quat2Mat(mat, self.data.qpos[self._fq + 3 : self._fq + 7])
+        return mat.reshape(3, 3)
+
+    def base_twist(self) -> tuple[np.ndarray, np.ndarray]:
+        """``base_link`` twist as MuJoCo's free joint holds it: linear velocity of the origin in
+        the WORLD frame (3,) [m/s], angular velocity in the BODY frame (3,) [rad/s]."""
+        if self.hm.fixed_base:
+            return np.zeros(3), np.zeros(3)
+        qv = self.data.qvel
+        return qv[self._fd : self._fd + 3].copy(), qv[self._fd + 3 : self._fd + 6].copy()
+
+    def base_twist_body(self) -> tuple[np.ndarray, np.ndarray]:
+        """``base_link`` twist in the BODY frame (``base_link`` axes), as nav_msgs/Odometry
+        wants it in its child frame: linear (3,) [m/s], angular (3,) [rad/s]."""
+        lin_world, ang_body = self.base_twist()
+        return self.base_rotation().T @ lin_world, ang_body
+
+    def imu(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """IMU site readings: orientation (x, y, z, w) in the world, angular velocity [rad/s]
+        and specific force (acceleration minus gravity: +9.81 up at rest) [m/s^2], both in the
+        IMU frame (= ``base_link`` axes)."""
+        s = self.data.sensordata
+        hm = self.hm
+        quat = quat_wxyz_to_xyzw(s[hm.imu_quat_adr : hm.imu_quat_adr + 4])
+        return (
+            quat,
+            s[hm.imu_gyro_adr : hm.imu_gyro_adr + 3].copy(),
+            s[hm.imu_accel_adr : hm.imu_accel_adr + 3].copy(),
+        )
+
+    def foot_positions(self) -> np.ndarray:
+        """(6, 3) foot sole positions in the world [m]."""
+        return self.data.site_xpos[self.hm.foot_site_ids].copy()
+
+    def foot_contacts(self) -> np.ndarray:
+        """(6,) floor normal force on each foot [N] (foot sphere + tibia, summed over contacts),
+        0 for a foot in the air."""
+        d = self.data
+        out = np.zeros(names.NUM_LEGS)
+        ncon = d.ncon
+        if ncon == 0:
+            return out
+        geoms = d.contact.geom[:ncon]
+        floor = self.hm.floor_geom_id
+        other = np.where(geoms[:, 0] == floor, geoms[:, 1], geoms[:, 0])
+        touches_floor = (geoms[:, 0] == floor) | (geoms[:, 1] == floor)
+        legs = self.hm.geom_leg[other]
+        f6 = self._force6
+        for i in np.flatnonzero(touches_floor & (legs >= 0)):
+            mujoco.mj_contactForce(self.model, d, int(i), f6)
+            out[legs[i]] += f6[0]
+        return out
+
+    def total_floor_force(self) -> float:
+        """Sum of the floor's normal forces on every robot geom [N]."""
+        d = self.data
+        floor = self.hm.floor_geom_id
+        total = 0.0
+        f6 = self._force6
+        for i in range(d.ncon):
+            g = d.contact.geom[i]
+            if g[0] == floor or g[1] == floor:
+                mujoco.mj_contactForce(self.model, d, i, f6)
+                total += f6[0]
+        return total
+
+    def divergence_reason(self) -> str | None:
+        """Why the state is no longer trustworthy, or ``None`` if it is fine.
+
+        Checks NaN/inf in qpos, qvel, qacc; any speed above ``max_speed``; and MuJoCo's bad-state
+        warnings (BADQPOS/BADQVEL/BADQACC/BADCTRL), which MuJoCo raises when it has had to reset
+        the state itself. Cleared by :meth:`reset`.
+        """
+        d = self.data
+        for what in ('qpos', 'qvel', 'qacc'):
+            if not np.all(np.isfinite(getattr(d, what))):
+                return f'non-finite {what}'
+        speed = float(np.abs(d.qvel).max())
+        if speed > self.max_speed:
+            return f'speed {speed:.3g} above {self.max_speed:.3g}'
+        for w in _DIVERGENCE_WARNINGS:
+            if d.warning[w].number > 0:
+                return f'MuJoCo warning {w.name} ({d.warning[w].number}x)'
+        return None
+
+    def diverged(self) -> bool:
+        """True when :meth:`divergence_reason` finds a reason."""
+        return self.divergence_reason() is not None
+
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo warnings raised since the last reset: name -> count."""
+        return {
+            mujoco.mjtWarning(i).name: int(self.data.warning[i].number)
+            for i in range(mujoco.mjtWarning.mjNWARNING)
+            if self.data.warning[i].number > 0
+        }

@@ -1,0 +1,346 @@
+"""The MuJoCo simulation under PID effort control (hexapod_ros.sim.simulation): standing,
+joint tracking, contact forces, accessors and divergence detection."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import pytest
+
+from hexapod_ros import names
+from hexapod_ros.core.kinematics import DEFAULT_BODY_HEIGHT, DEFAULT_STANCE_RADIUS, Kinematics
+from hexapod_ros.core.pid import PAPER_GAINS, PIDGains
+from hexapod_ros.sim.model import HexapodModel, build_model
+from hexapod_ros.sim.simulation import Simulation
+
+pytestmark = pytest.mark.sim
+
+#: A stiffer set for comparison. kd is limited by the 300 Hz sample rate: a held torque
+#: -kd * qdot over 1/300 s is stable only while kd < ~2 (I + armature) * 300, and the tibia in
+#: the air has I ~ 5e-3 kg m^2; with the default armature kd = 8 chatters, kd = 4 does not.
+STIFF_GAINS = PIDGains(kp=400.0, ki=50.0, kd=4.0)
+GAIN_SETS = {'paper': PAPER_GAINS, 'stiff': STIFF_GAINS}
+STAND_SECONDS = 3.0
+
+
+@pytest.fixture(scope='module')
+def hm() -> HexapodModel:
+    return build_model()
+
+
+@pytest.fixture(scope='module')
+def hm_fixed() -> HexapodModel:
+    """The robot on a test stand: base welded 0.5 m above the floor, feet in the air."""
+    return build_model(fixed_base_xyz=(0.0, 0.0, 0.5))
+
+
+@pytest.fixture(scope='module')
+def stand_pose(hm: HexapodModel) -> np.ndarray:
+    kin = Kinematics(hm.geometry)
+    res = kin.solve(
+        kin.neutral_feet(DEFAULT_STANCE_RADIUS), [0.0, 0.0, DEFAULT_BODY_HEIGHT], [0, 0, 0]
+    )
+    assert res.all_ok, f'the neutral stand must be reachable: {res.describe()}'
+    return res.angles.reshape(-1)
+
+
+@dataclass
+class StandResult:
+    height: float
+    tilt_deg: float
+    contacts: np.ndarray
+    total_normal: float
+    weight: float
+    joint_error: np.ndarray
+    diverged: str | None
+    imu: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _stand(hm: HexapodModel, pose: np.ndarray, gains: PIDGains) -> StandResult:
+    sim = Simulation(hm, gains.kp, gains.ki, gains.kd)
+    sim.reset(joint_angles=pose)
+    sim.run(STAND_SECONDS)
+    xyz, _ = sim.base_pose()
+    up = sim.base_rotation()[:, 2]
+    contacts = sim.foot_contacts()
+    return StandResult(
+        height=float(xyz[2]),
+        tilt_deg=float(np.degrees(np.arccos(np.clip(up[2], -1.0, 1.0)))),
+        contacts=contacts,
+        total_normal=float(contacts.sum()),
+        weight=float(hm.total_mass * -hm.model.opt.gravity[2]),
+        joint_error=sim.targets - sim.joint_positions(),
+        diverged=sim.divergence_reason(),
+        imu=sim.imu(),
+    )
+
+
+@pytest.fixture(scope='module')
+def stands(hm: HexapodModel, stand_pose: np.ndarray) -> dict[str, StandResult]:
+    out = {name: _stand(hm, stand_pose, g) for name, g in GAIN_SETS.items()}
+    for name, r in out.items():
+        g = GAIN_SETS[name]
+        err = np.degrees(r.joint_error.reshape(6, 3))
+        print(
+            f'\n[{name} kp={g.kp} ki={g.ki} kd={g.kd}] after {STAND_SECONDS} s: body height '
+            f'{r.height:.4f} m (commanded {DEFAULT_BODY_HEIGHT}), sag '
+            f'{(DEFAULT_BODY_HEIGHT - r.height) * 1000:.2f} mm; tracking error (target - q) '
+            f'coxa {np.abs(err[:, 0]).max():.3f} deg, femur {err[:, 1].mean():+.3f} deg, '
+            f'tibia {err[:, 2].mean():+.3f} deg; contact sum {r.total_normal:.2f} N vs weight '
+            f'{r.weight:.2f} N'
+        )
+    return out
+
+
+@pytest.mark.parametrize('gains', GAIN_SETS)
+def test_stand_stays_up_and_level(stands, gains: str) -> None:
+    r = stands[gains]
+    assert r.diverged is None, f'{gains}: the stand must not diverge ({r.diverged})'
+    assert r.height > 0.05, f'{gains}: body height must stay > 0.05 m, got {r.height:.4f}'
+    assert r.tilt_deg < 10.0, f'{gains}: tilt must stay < 10 deg, got {r.tilt_deg:.2f}'
+
+
+@pytest.mark.parametrize('gains', GAIN_SETS)
+def test_stand_all_six_feet_carry_the_weight(stands, gains: str) -> None:
+    r = stands[gains]
+    assert np.all(r.contacts > 0), f'{gains}: all six feet must touch, got {r.contacts}'
+    assert abs(r.total_normal - r.weight) < 0.05 * r.weight, (
+        f'{gains}: contact normal sum {r.total_normal:.2f} N must be within 5 % of the '
+        f'weight {r.weight:.2f} N'
+    )
+
+
+@pytest.mark.parametrize('gains', GAIN_SETS)
+def test_stand_height_close_to_commanded(stands, gains: str) -> None:
+    r = stands[gains]
+    sag = DEFAULT_BODY_HEIGHT - r.height
+    # Under load the joints give way by tau / kp; the body must sag, but by centimetres at most.
+    assert 0.0 < sag < 0.02, (
+        f'{gains}: sag (commanded - measured height) expected in (0, 0.02) m, got {sag:.4f} m'
+    )
+
+
+def test_stiffer_gains_sag_less(stands) -> None:
+    paper, stiff = stands['paper'], stands['stiff']
+    assert stiff.height > paper.height, (
+        f'stiffer gains must sag less: paper {paper.height:.4f} m, stiff {stiff.height:.4f} m'
+    )
+
+
+def test_stand_femur_carries_the_load(stands) -> None:
+    # The floor pushes each sole up, outboard of the femur axis: the knee is pushed up relative
+    # to the sagging body, so the femur angle (positive lifts the knee) overshoots its target.
+    err = stands['paper'].joint_error.reshape(6, 3)[:, 1]
+    assert np.all(err < 0), f'femur error (target - q) must be < 0 on all legs, got {err}'
+
+
+def test_imu_at_rest(stands) -> None:
+    quat, gyro, accel = stands['paper'].imu
+    g = 9.81
+    assert abs(accel[2] - g) < 0.05 * g and np.linalg.norm(accel[:2]) < 0.05 * g, (
+        f'at rest the accelerometer must read +g up, got {accel}'
+    )
+    assert np.linalg.norm(gyro) < 1e-2, f'at rest the gyro must read ~0, got {gyro}'
+    assert abs(abs(quat[3]) - 1.0) < 1e-3, f'level stand: quaternion ~ identity, got {quat}'
+
+
+def test_reset_settles_lowest_sole_on_floor(hm: HexapodModel, stand_pose) -> None:
+    sim = Simulation(hm)
+    height = sim.settle_height(stand_pose)
+    assert abs(height - DEFAULT_BODY_HEIGHT) < 1e-9, (
+        f'the stand pose (feet on z = 0 for body z {DEFAULT_BODY_HEIGHT}) must settle at '
+        f'{DEFAULT_BODY_HEIGHT} m, got {height}'
+    )
+    sim.reset(joint_angles=stand_pose)
+    feet_z = sim.foot_positions()[:, 2]
+    np.testing.assert_allclose(
+        feet_z, 0.0, atol=1e-9, err_msg='after reset the neutral stand has all soles on z = 0'
+    )
+
+
+def test_reset_puts_base_where_asked(hm: HexapodModel, stand_pose) -> None:
+    sim = Simulation(hm)
+    yaw = 0.3
+    quat = np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
+    sim.reset([0.1, -0.2, 0.3], quat, stand_pose)
+    xyz, q = sim.base_pose()
+    np.testing.assert_allclose(xyz, [0.1, -0.2, 0.3], err_msg='base position after reset')
+    np.testing.assert_allclose(q, quat, atol=1e-12, err_msg='base quaternion (x y z w)')
+    np.testing.assert_allclose(sim.joint_positions(), stand_pose, err_msg='joint angles')
+    np.testing.assert_allclose(sim.joint_velocities(), 0.0, atol=0, err_msg='zero velocities')
+    np.testing.assert_allclose(sim.targets, stand_pose, err_msg='targets = reset pose')
+
+
+def test_set_targets_validates(hm: HexapodModel, stand_pose) -> None:
+    sim = Simulation(hm)
+    sim.reset(joint_angles=stand_pose)
+    bad = stand_pose.copy()
+    bad[4] = np.nan
+    assert sim.set_targets(bad) is False, 'a NaN target must be refused'
+    assert sim.set_targets(np.zeros(5)) is False, 'a wrong-length target must be refused'
+    np.testing.assert_allclose(sim.targets, stand_pose, err_msg='refused targets change nothing')
+    assert sim.set_targets(np.full(names.NUM_JOINTS, 10.0)) is True
+    np.testing.assert_allclose(sim.targets, hm.upper, err_msg='targets clip to the joint range')
+
+
+def test_accessors_return_copies(hm: HexapodModel, stand_pose) -> None:
+    sim = Simulation(hm)
+    sim.reset(joint_angles=stand_pose)
+    arrays = [
+        sim.joint_positions(),
+        sim.foot_positions(),
+        sim.base_pose()[0],
+        sim.targets,
+        sim.imu()[0],
+    ]
+    for a in arrays:
+        a[...] = 123.0
+    np.testing.assert_allclose(sim.joint_positions(), stand_pose, err_msg='joint_positions copy')
+    assert sim.base_pose()[0][2] != 123.0, 'base_pose must return a copy'
+    assert np.all(sim.foot_positions() != 123.0), 'foot_positions must return a copy'
+    np.testing.assert_allclose(sim.targets, stand_pose, err_msg='targets must return a copy')
+    assert np.all(sim.imu()[0] != 123.0), 'imu must return a copy'
+
+
+def test_base_twist_frames(hm: HexapodModel, stand_pose) -> None:
+    sim = Simulation(hm)
+    yaw = np.pi / 2
+    sim.reset([0, 0, 0.5], [0, 0, np.sin(yaw / 2), np.cos(yaw / 2)], stand_pose)
+    sim.data.qvel[hm.free_dof_adr : hm.free_dof_adr + 6] = [1.0, 0.0, 0.0, 0.0, 0.0, 0.5]
+    lin_w, ang_b = sim.base_twist()
+    lin_b, ang_b2 = sim.base_twist_body()
+    np.testing.assert_allclose(lin_w, [1, 0, 0], err_msg='linear velocity in the world frame')
+    # Body yawed +90 deg: world +x is the body's -y.
+    np.testing.assert_allclose(
+        lin_b,
+        [0, -1, 0],
+        atol=1e-12,
+        err_msg='world +x velocity must read -y in the yawed body frame',
+    )
+    np.testing.assert_allclose(ang_b, [0, 0, 0.5], err_msg='angular velocity in the body frame')
+    np.testing.assert_allclose(ang_b2, ang_b, err_msg='angular velocity the same in both')
+
+
+def test_feet_in_the_air_have_no_contact(hm_fixed: HexapodModel, stand_pose) -> None:
+    sim = Simulation(hm_fixed)
+    sim.reset(joint_angles=stand_pose)
+    sim.run(0.1)
+    np.testing.assert_allclose(
+        sim.foot_contacts(),
+        0.0,
+        atol=0,
+        err_msg='feet 0.38 m above the floor must have zero contact',
+    )
+
+
+STEP = 0.2
+
+
+@pytest.fixture(scope='module')
+def coxa_step(hm_fixed: HexapodModel, stand_pose) -> dict[str, np.ndarray | float]:
+    """Paper gains, robot on the stand: a 0.2 rad target step on joint0_1, 1 s of response."""
+    sim = Simulation(hm_fixed, PAPER_GAINS.kp, PAPER_GAINS.ki, PAPER_GAINS.kd)
+    sim.reset(joint_angles=stand_pose)
+    target = stand_pose.copy()
+    target[0] += STEP
+    assert sim.set_targets(target)
+    n = round(1.0 / hm_fixed.control_period)
+    trace = np.zeros((n, names.NUM_JOINTS))
+    for i in range(n):
+        sim.control_step()
+        trace[i] = sim.joint_positions()
+    t = (np.arange(n) + 1) * hm_fixed.control_period
+    resp = trace[:, 0] - stand_pose[0]
+    outside = np.flatnonzero(np.abs(resp - STEP) > 0.05 * STEP)
+    settle = t[outside[-1] + 1] if len(outside) else t[0]
+    rise = t[np.argmax(resp >= 0.95 * STEP)]
+    print(
+        f'\n[coxa step {STEP} rad, paper gains, in the air] 95 % after {rise * 1000:.0f} ms, '
+        f'within 5 % from {settle * 1000:.0f} ms on, overshoot '
+        f'{(resp.max() - STEP) / STEP * 100:.1f} %, final error {STEP - resp[-1]:+.2e} rad'
+    )
+    return {'t': t, 'resp': resp, 'trace': trace, 'settle': settle}
+
+
+def test_coxa_step_reaches_within_5_percent(coxa_step) -> None:
+    # Measured: joint0_1's angle minus its start, over the last 0.2 s of a 1 s response.
+    tail = coxa_step['resp'][coxa_step['t'] > 0.8]
+    worst = float(np.abs(tail - STEP).max())
+    assert worst <= 0.05 * STEP, (
+        f'coxa must be within 5 % of the {STEP} rad step after 0.8 s, '
+        f'worst deviation {worst:.4f} rad'
+    )
+    assert coxa_step['settle'] < 0.5, f'coxa must settle in < 0.5 s, got {coxa_step["settle"]}'
+
+
+def test_coxa_step_leaves_other_joints(coxa_step, stand_pose) -> None:
+    others = coxa_step['trace'][-1, 1:] - stand_pose[1:]
+    assert np.abs(others).max() < 0.05, (
+        f'other joints must hold their pose within 0.05 rad, got {np.abs(others).max():.4f}'
+    )
+
+
+def test_diverged_false_for_healthy_state(hm: HexapodModel, stand_pose) -> None:
+    sim = Simulation(hm)
+    sim.reset(joint_angles=stand_pose)
+    sim.run(0.1)
+    assert not sim.diverged(), (
+        f'a quiet stand must not count as diverged: {sim.divergence_reason()}'
+    )
+
+
+@pytest.fixture
+def mujoco_messages() -> list[str]:
+    """Collect MuJoCo's warning messages instead of letting it write MUJOCO_LOG.TXT."""
+    messages: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(messages.append)
+    yield messages
+    mujoco.set_mju_user_warning(previous)
+
+
+def test_nan_qvel_is_diverged_and_stays_so_until_reset(
+    hm: HexapodModel, stand_pose, mujoco_messages: list[str]
+) -> None:
+    sim = Simulation(hm)
+    sim.reset(joint_angles=stand_pose)
+    sim.data.qvel[hm.joint_dof_adr[4]] = np.nan
+    assert sim.diverged(), 'NaN in qvel must count as diverged'
+    # MuJoCo then resets the state itself and raises a warning; that must still count.
+    sim.control_step()
+    assert np.all(np.isfinite(sim.data.qvel)), 'MuJoCo is expected to have reset the state'
+    assert sim.diverged(), (
+        f'after MuJoCo auto-reset, diverged() must stay True (warnings: {sim.warnings()})'
+    )
+    assert 'mjWARN_BADQVEL' in sim.warnings(), f'expected a BADQVEL warning: {sim.warnings()}'
+    assert any('QVEL' in m for m in mujoco_messages), f'MuJoCo said {mujoco_messages}'
+    sim.reset(joint_angles=stand_pose)
+    assert not sim.diverged(), f'reset() must clear it, got {sim.divergence_reason()}'
+
+
+def test_runaway_speed_is_diverged(hm: HexapodModel, stand_pose) -> None:
+    sim = Simulation(hm, max_speed=50.0)
+    sim.reset(joint_angles=stand_pose)
+    sim.data.qvel[hm.joint_dof_adr[7]] = 60.0
+    reason = sim.divergence_reason()
+    assert reason is not None and 'speed' in reason, f'60 rad/s > 50 must diverge, got {reason}'
+
+
+def test_efforts_are_the_clamped_pid_output(hm: HexapodModel, stand_pose) -> None:
+    sim = Simulation(hm, kp=1e4, ki=0.0, kd=0.0)
+    sim.reset(joint_angles=stand_pose)
+    target = stand_pose.copy()
+    target[1] += 0.5
+    sim.set_targets(target)
+    sim.control_step()
+    tau = sim.joint_efforts()
+    limit = hm.effort_limit[1]
+    assert abs(tau[1] - limit) < 1e-9, f'a huge error must saturate at +{limit} N m, got {tau[1]}'
+    np.testing.assert_allclose(
+        tau,
+        sim.commanded_efforts(),
+        atol=1e-9,
+        err_msg='applied torques equal the (clamped) PID output',
+    )
