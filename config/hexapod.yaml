@@ -1,0 +1,54 @@
+# hexapod_ros parameters: the values of the paper (Pang, "Locomotion Design of a Bio-inspired
+# Hexapod Robot") and of its original code. One section per node, keyed by the default node name.
+# Units: lengths in m, angles in deg, rates in Hz, times in s. Doubles are written as floats
+# (50.0, not 50): a ROS 2 double parameter refuses an integer from a file.
+#
+# use_sim_time is not set here: the launch file and hexapod_bringup set it (true by default)
+# for every node except mujoco_sim, which publishes /clock from the physics time.
+#
+# Use:  ros2 run hexapod_ros gait_node --ros-args --params-file config/hexapod.yaml
+#       ros2 launch hexapod_ros hexapod.launch.py params_file:=<this file>
+
+teleop:
+  ros__parameters:
+    motion: idle            # idle, forward, backward (the paper's i / w / s)
+    gait: tripod            # gait pattern
+    posture: default        # preset; sets body_x..body_yaw
+    body_x: 0.0             # body offset, REP 103 [m]
+    body_y: 0.0             # [m]
+    body_z: 0.12            # height of base_link above the ground, the paper's p_z [m]
+    body_roll: 0.0          # positive lifts the left side [deg]
+    body_pitch: 0.0         # positive lowers the nose [deg]
+    body_yaw: 0.0           # positive turns left [deg]
+    stance_radius: 0.18     # neutral foot distance from the coxa axis (read-only) [m]
+
+gait:
+  ros__parameters:
+    step_length: 0.08       # the paper's step size [m]
+    step_height: 0.04       # the paper's step height [m]
+    smooth_factor: 4        # the paper's s: points per half step (integer)
+    cycle_time: 1.0         # one gait cycle [s]
+    rate: 100.0             # foot target rate [Hz]
+    stance_radius: 0.18     # must equal teleop's (read-only) [m]
+    cmd_vel_timeout: 0.5    # stop walking after this long without /hexapod/cmd_vel [s]
+
+ik:
+  ros__parameters:
+    posture_rate_linear: 0.05     # body offset blending rate [m/s]
+    posture_rate_angular: 20.0    # body attitude blending rate [deg/s]
+
+joint_publisher:
+  ros__parameters:
+    ramp_time: 1.0          # safe start-up ramp to the first commanded pose [s]
+
+mujoco_sim:
+  ros__parameters:
+    control_rate: 300.0     # PID effort control rate, as the original's controllers [Hz]
+    kp: 50.0                # PID gains of the original's JointPositionController
+    ki: 0.01
+    kd: 1.0
+    real_time_factor: 1.0   # physics time per wall-clock time
+    headless: true          # false opens the MuJoCo viewer (needs a display)
+    friction: 1.0           # foot-ground sliding friction, as the paper states
+    odom_rate: 100.0        # /hexapod/odom rate [Hz]
+    start_pose: standing    # pose the robot starts in

@@ -1,0 +1,274 @@
+"""The launch file and the parameter files, checked without ``launch`` (it is not on PyPI).
+
+``launch/hexapod.launch.py`` is read with :mod:`ast`: it must define
+``generate_launch_description``, start each of the five node executables that setup.py installs
+(with the default node names, the control nodes respawned), use only launch arguments it
+declares, and name only parameter files that exist in ``config/``.  Every ``config/*.yaml`` is
+parsed with PyYAML (a dependency of rclpy and xacro) and must be a ROS 2 parameter file keyed by
+node names; ``hexapod.yaml`` holds the paper's values.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+import yaml
+from package_info import CONFIG_DIR, LAUNCH_DIR, NODE_EXECUTABLES, console_scripts
+
+LAUNCH_FILE = LAUNCH_DIR / 'hexapod.launch.py'
+PARAMS_FILE = CONFIG_DIR / 'hexapod.yaml'
+CONTROL_EXECUTABLES = ('teleop_node', 'gait_node', 'ik_node', 'joint_publisher_node')
+ARGUMENTS = ('headless', 'use_sim_time', 'params_file', 'gains_file')
+YAML_FILES = sorted(CONFIG_DIR.glob('*.yaml'))
+
+
+def _call_name(call: ast.Call) -> str:
+    f = call.func
+    return f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else ''
+
+
+@pytest.fixture(scope='module')
+def tree() -> ast.Module:
+    return ast.parse(LAUNCH_FILE.read_text(), filename=str(LAUNCH_FILE))
+
+
+@pytest.fixture(scope='module')
+def constants(tree: ast.Module) -> dict[str, object]:
+    """Module-level ``NAME = <literal>`` assignments (e.g. ``PACKAGE = 'hexapod_ros'``)."""
+    out = {}
+    for stmt in tree.body:
+        if isinstance(stmt, ast.Assign) and isinstance(stmt.value, ast.Constant):
+            for target in stmt.targets:
+                if isinstance(target, ast.Name):
+                    out[target.id] = stmt.value.value
+    return out
+
+
+def _value(node: ast.expr, constants: dict[str, object]) -> object:
+    if isinstance(node, ast.Constant):
+        return node.value
+    if isinstance(node, ast.Name) and node.id in constants:
+        return constants[node.id]
+    return ast.dump(node)
+
+
+@pytest.fixture(scope='module')
+def nodes(tree: ast.Module, constants: dict[str, object]) -> dict[str, dict[str, object]]:
+    """``{executable: {keyword: value}}`` for every ``Node(...)`` call in the launch file."""
+    out = {}
+    for call in ast.walk(tree):
+        if isinstance(call, ast.Call) and _call_name(call) == 'Node':
+            kw = {k.arg: _value(k.value, constants) for k in call.keywords if k.arg}
+            assert 'executable' in kw, f'Node call without executable= at line {call.lineno}'
+            assert kw['executable'] not in out, f'{kw["executable"]} is started twice'
+            out[kw['executable']] = kw
+    return out
+
+
+def _string_args(tree: ast.Module, func: str) -> list[str]:
+    """First positional string argument of every call to ``func``."""
+    return [
+        call.args[0].value
+        for call in ast.walk(tree)
+        if isinstance(call, ast.Call)
+        and _call_name(call) == func
+        and call.args
+        and isinstance(call.args[0], ast.Constant)
+    ]
+
+
+def test_defines_generate_launch_description(tree: ast.Module) -> None:
+    functions = {s.name for s in tree.body if isinstance(s, ast.FunctionDef)}
+    assert 'generate_launch_description' in functions, (
+        f'expected a top-level generate_launch_description(), found functions {sorted(functions)}'
+    )
+
+
+@pytest.mark.parametrize('executable', sorted(NODE_EXECUTABLES))
+def test_starts_each_node_executable(executable: str, nodes: dict[str, dict[str, object]]) -> None:
+    scripts = console_scripts()
+    assert executable in scripts, f'setup.py must install {executable}; it has {sorted(scripts)}'
+    assert executable in nodes, (
+        f'the launch file must start {executable}; it starts {sorted(nodes)}'
+    )
+    kw = nodes[executable]
+    assert kw.get('package') == 'hexapod_ros', f'{executable}: package {kw.get("package")!r}'
+    expected = NODE_EXECUTABLES[executable]
+    assert kw.get('name') == expected, (
+        f'{executable}: expected node name {expected!r}, got {kw.get("name")!r}'
+    )
+
+
+def test_starts_only_installed_executables(nodes: dict[str, dict[str, object]]) -> None:
+    unknown = set(nodes) - set(console_scripts())
+    assert not unknown, f'the launch file starts executables setup.py does not install: {unknown}'
+
+
+@pytest.mark.parametrize('executable', CONTROL_EXECUTABLES)
+def test_control_nodes_respawn(executable: str, nodes: dict[str, dict[str, object]]) -> None:
+    kw = nodes[executable]
+    assert kw.get('respawn') is True, (
+        f'{executable}: expected respawn=True, got {kw.get("respawn")}'
+    )
+    delay = kw.get('respawn_delay')
+    assert isinstance(delay, float) and delay > 0, (
+        f'{executable}: expected a positive respawn_delay [s], got {delay!r}'
+    )
+
+
+def test_simulation_is_not_respawned(nodes: dict[str, dict[str, object]]) -> None:
+    assert nodes['sim_node'].get('respawn') in (None, False), (
+        'restarting the sim teleports the robot'
+    )
+
+
+@pytest.mark.parametrize('argument', ARGUMENTS)
+def test_declares_argument(argument: str, tree: ast.Module) -> None:
+    declared = _string_args(tree, 'DeclareLaunchArgument')
+    assert argument in declared, f'expected DeclareLaunchArgument({argument!r}); got {declared}'
+
+
+def test_uses_only_declared_arguments(tree: ast.Module) -> None:
+    used = set(_string_args(tree, 'LaunchConfiguration'))
+    undeclared = used - set(_string_args(tree, 'DeclareLaunchArgument'))
+    assert used, 'expected LaunchConfiguration(...) uses'
+    assert not undeclared, f'LaunchConfiguration of undeclared arguments: {sorted(undeclared)}'
+
+
+def test_sim_headless_comes_from_the_argument(tree: ast.Module) -> None:
+    keys = [
+        k.value
+        for d in ast.walk(tree)
+        if isinstance(d, ast.Dict)
+        for k in d.keys
+        if isinstance(k, ast.Constant)
+    ]
+    assert 'headless' in keys, "expected a {'headless': ...} parameter override for the sim"
+
+
+def test_refers_to_existing_config_files(tree: ast.Module) -> None:
+    yaml_names = [
+        c.value
+        for c in ast.walk(tree)
+        if isinstance(c, ast.Constant) and isinstance(c.value, str) and c.value.endswith('.yaml')
+    ]
+    assert 'hexapod.yaml' in yaml_names, f'expected the default params file; found {yaml_names}'
+    missing = [n for n in yaml_names if not (CONFIG_DIR / Path(n).name).is_file()]
+    assert not missing, f'the launch file names config files that do not exist: {missing}'
+
+
+def test_compiles() -> None:
+    compile(LAUNCH_FILE.read_text(), str(LAUNCH_FILE), 'exec')
+
+
+# --- parameter files ----------------------------------------------------------------------
+
+
+def _load(path: Path) -> dict:
+    return yaml.safe_load(path.read_text())
+
+
+def test_config_files_exist() -> None:
+    names = [p.name for p in YAML_FILES]
+    assert {'hexapod.yaml', 'stiff_gains.yaml'} <= set(names), f'config/ holds {names}'
+
+
+@pytest.mark.parametrize('path', YAML_FILES, ids=lambda p: p.name)
+def test_yaml_is_a_parameter_file(path: Path) -> None:
+    data = _load(path)
+    assert isinstance(data, dict) and data, f'{path.name}: expected a mapping of node names'
+    unknown = set(data) - set(NODE_EXECUTABLES.values())
+    assert not unknown, f'{path.name}: keys {unknown} are not node names {NODE_EXECUTABLES}'
+    for node, section in data.items():
+        assert isinstance(section, dict) and set(section) == {'ros__parameters'}, (
+            f'{path.name}: {node} must hold only ros__parameters, got {section!r}'
+        )
+        params = section['ros__parameters']
+        assert isinstance(params, dict) and params, f'{path.name}: {node} has no parameters'
+
+
+def test_params_file_covers_all_nodes() -> None:
+    data = _load(PARAMS_FILE)
+    assert set(data) == set(NODE_EXECUTABLES.values()), (
+        f'expected sections for {sorted(NODE_EXECUTABLES.values())}, got {sorted(data)}'
+    )
+
+
+# The paper's (and INTERFACES.md's) values. The type matters: a ROS 2 double parameter refuses
+# an integer from a file, so doubles must be written as floats.
+PAPER_VALUES = [
+    ('teleop', 'motion', 'idle'),
+    ('teleop', 'gait', 'tripod'),
+    ('teleop', 'posture', 'default'),
+    ('teleop', 'body_x', 0.0),
+    ('teleop', 'body_y', 0.0),
+    ('teleop', 'body_z', 0.12),
+    ('teleop', 'body_roll', 0.0),
+    ('teleop', 'body_pitch', 0.0),
+    ('teleop', 'body_yaw', 0.0),
+    ('gait', 'step_length', 0.08),
+    ('gait', 'step_height', 0.04),
+    ('gait', 'smooth_factor', 4),
+    ('gait', 'cycle_time', 1.0),
+    ('mujoco_sim', 'control_rate', 300.0),
+    ('mujoco_sim', 'kp', 50.0),
+    ('mujoco_sim', 'ki', 0.01),
+    ('mujoco_sim', 'kd', 1.0),
+    ('mujoco_sim', 'friction', 1.0),
+    ('mujoco_sim', 'headless', True),
+]
+
+
+@pytest.mark.parametrize(('node', 'name', 'expected'), PAPER_VALUES)
+def test_params_file_holds_the_papers_values(node: str, name: str, expected: object) -> None:
+    params = _load(PARAMS_FILE)[node]['ros__parameters']
+    assert name in params, f'hexapod.yaml: {node} lacks {name}'
+    value = params[name]
+    assert type(value) is type(expected) and value == expected, (
+        f'hexapod.yaml: {node}.{name} expected {expected!r} ({type(expected).__name__}), '
+        f'got {value!r} ({type(value).__name__})'
+    )
+
+
+def test_stance_radius_agrees() -> None:
+    data = _load(PARAMS_FILE)
+    teleop = data['teleop']['ros__parameters'].get('stance_radius')
+    gait = data['gait']['ros__parameters'].get('stance_radius')
+    assert teleop is not None and teleop == gait, (
+        f'teleop and gait must share one stance_radius, got {teleop} and {gait}'
+    )
+
+
+def test_sim_does_not_follow_its_own_clock() -> None:
+    for path in YAML_FILES:
+        sim = _load(path).get('mujoco_sim', {}).get('ros__parameters', {})
+        assert sim.get('use_sim_time', False) is False, (
+            f'{path.name}: mujoco_sim publishes /clock and must not set use_sim_time true'
+        )
+
+
+OVERRIDE_FILES = [p for p in YAML_FILES if p != PARAMS_FILE]
+
+
+@pytest.mark.parametrize('path', OVERRIDE_FILES, ids=lambda p: p.name)
+def test_override_file_overrides_known_parameters(path: Path) -> None:
+    base = _load(PARAMS_FILE)
+    for node, section in _load(path).items():
+        for name, value in section['ros__parameters'].items():
+            assert name in base[node]['ros__parameters'], (
+                f'{path.name}: {node}.{name} is not a parameter of hexapod.yaml'
+            )
+            known = base[node]['ros__parameters'][name]
+            assert type(value) is type(known), (
+                f"{path.name}: {node}.{name} = {value!r} must have the type of hexapod.yaml's "
+                f'{known!r} ({type(known).__name__})'
+            )
+
+
+def test_stiff_gains_override_only_the_pid_gains() -> None:
+    data = _load(CONFIG_DIR / 'stiff_gains.yaml')
+    assert list(data) == ['mujoco_sim'], f'expected only mujoco_sim, got {list(data)}'
+    gains = data['mujoco_sim']['ros__parameters']
+    assert set(gains) == {'kp', 'ki', 'kd'}, f'expected kp, ki, kd only, got {sorted(gains)}'
