@@ -19,7 +19,20 @@ export MUJOCO_GL="${MUJOCO_GL:-egl}"
 export PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-$MUJOCO_GL}"
 
 cd "$ROOT"
+# Both always run (a lint error does not hide the test results); either one fails the run.
 echo "test: ruff check"
-"$VENV/bin/ruff" check hexapod_ros launch scripts test setup.py
+lint=0
+"$VENV/bin/ruff" check hexapod_ros launch scripts test setup.py || lint=$?
 echo "test: pytest (ROS_DOMAIN_ID=$ROS_DOMAIN_ID)"
-"$VENV/bin/python" -m pytest -q "$@"
+tests=0
+"$VENV/bin/python" -m pytest -q "$@" || tests=$?
+if ((lint != 0)); then
+  echo "test: FAILED: ruff check found problems (see above)" >&2
+fi
+if ((tests != 0)); then
+  echo "test: FAILED: pytest exited with $tests" >&2
+fi
+if ((lint != 0 || tests != 0)); then
+  exit 1
+fi
+echo "test: all passed"

@@ -307,15 +307,14 @@ def running_nodes(colcon_install: Path, tmp_path_factory: pytest.TempPathFactory
 def probe(running_nodes):
     """An rclpy node of its own context that has waited until all five nodes are on the graph.
 
-    Yields ``(node, executor, names seen)``; the names are those seen at the deadline if not all
-    five came up.
+    Yields ``(node, executor, names seen)``: all five, or what was there when every node still
+    running had appeared or the deadline passed.
     """
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
 
-    procs, logs = running_nodes
-    wanted = set(NODE_EXECUTABLES.values())
+    procs, _ = running_nodes
     context = Context()
     rclpy.init(context=context)
     node = rclpy.create_node('package_test_probe', context=context)
@@ -324,15 +323,16 @@ def probe(running_nodes):
     try:
         seen: set[str] = set()
         deadline = time.monotonic() + GRAPH_DEADLINE
-        while time.monotonic() < deadline and not wanted <= seen:
-            dead = {exe: p.returncode for exe, p in procs.items() if p.poll() is not None}
-            if dead:
-                report = '\n'.join(
-                    f'--- {exe} exited {code}:\n{_tail((logs / f"{exe}.log").read_text())}'
-                    for exe, code in dead.items()
-                )
-                pytest.fail(f'installed executables died on start-up:\n{report}')
+        while time.monotonic() < deadline:
             seen = set(node.get_node_names())
+            # Wait for every node that is still running; one that died fails its own tests.
+            waiting = {
+                name
+                for exe, name in NODE_EXECUTABLES.items()
+                if procs[exe].poll() is None and name not in seen
+            }
+            if not waiting:
+                break
             time.sleep(0.2)
         yield node, executor, seen
     finally:
@@ -341,11 +341,20 @@ def probe(running_nodes):
         rclpy.shutdown(context=context)
 
 
+def _assert_running(executable: str, procs: dict[str, subprocess.Popen], logs: Path) -> None:
+    code = procs[executable].poll()
+    assert code is None, (
+        f'the installed {executable} exited with {code}:\n'
+        f'{_tail((logs / f"{executable}.log").read_text())}'
+    )
+
+
 @pytest.mark.parametrize('executable', sorted(NODE_EXECUTABLES))
 def test_installed_node_appears_on_the_graph(executable: str, probe, running_nodes) -> None:
     name = NODE_EXECUTABLES[executable]
     _, _, seen = probe
-    _, logs = running_nodes
+    procs, logs = running_nodes
+    _assert_running(executable, procs, logs)
     assert name in seen, (
         f'expected node /{name} from {executable} within {GRAPH_DEADLINE} s; saw '
         f'{sorted(seen)}\n{_tail((logs / f"{executable}.log").read_text())}'
@@ -354,7 +363,7 @@ def test_installed_node_appears_on_the_graph(executable: str, probe, running_nod
 
 @pytest.mark.parametrize('executable', sorted(NODE_EXECUTABLES))
 def test_installed_node_loaded_the_installed_params_file(
-    executable: str, probe, colcon_install: Path
+    executable: str, probe, running_nodes, colcon_install: Path
 ) -> None:
     """Every value of share/hexapod_ros/config/hexapod.yaml (and the -p override) is in force."""
     import yaml
@@ -362,6 +371,8 @@ def test_installed_node_loaded_the_installed_params_file(
     from rclpy.parameter_client import AsyncParameterClient
 
     node, executor, _ = probe
+    procs, logs = running_nodes
+    _assert_running(executable, procs, logs)
     name = NODE_EXECUTABLES[executable]
     params_file = colcon_install / 'share' / PACKAGE / 'config' / 'hexapod.yaml'
     expected = dict(yaml.safe_load(params_file.read_text())[name]['ros__parameters'])
