@@ -37,7 +37,7 @@ def _candidate_dirs() -> list[Path]:
         from ament_index_python.packages import get_package_share_directory
 
         dirs.append(Path(get_package_share_directory(names.PACKAGE)) / 'urdf')
-    except Exception:  # noqa: BLE001 - ament index absent or package not registered
+    except Exception:
         pass
     # pip install into a venv: data_files land in <sys.prefix>/share/hexapod_ros/urdf
     dirs.append(Path(sys.prefix) / 'share' / names.PACKAGE / 'urdf')

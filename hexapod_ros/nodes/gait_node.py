@@ -33,7 +33,7 @@ from hexapod_ros.nodes.runner import run
 SPECS = (
     ParamSpec('step_length', 0.08, 'longest stride of one foot in one stance', 'm', 0.0, 0.14),
     ParamSpec('step_height', 0.04, 'swing apex height above the ground', 'm', 0.0, 0.1),
-    ParamSpec('smooth_factor', 4, 'keyframes per half step (the paper\'s s)', '', 2, 64),
+    ParamSpec('smooth_factor', 4, "keyframes per half step (the paper's s)", '', 2, 64),
     ParamSpec('cycle_time', 1.0, 'duration of one gait cycle', 's', 0.3, 10.0),
     ParamSpec('rate', 100.0, 'foot target stream rate', 'Hz', 20.0, 500.0),
     ParamSpec('cmd_vel_timeout', 0.5, 'stop if no twist arrives for this long (0: never)', 's',

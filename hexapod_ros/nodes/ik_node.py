@@ -16,8 +16,6 @@ A leg whose target cannot be reached keeps its last valid angles, and the node w
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import numpy as np
 from geometry_msgs.msg import PoseArray, PoseStamped
 from rclpy.node import Node
@@ -28,7 +26,7 @@ from hexapod_ros import names
 from hexapod_ros.core.geometry import rpy_from_quat
 from hexapod_ros.core.kinematics import DEFAULT_BODY_HEIGHT, DEFAULT_STANCE_RADIUS, Kinematics
 from hexapod_ros.core.robot_model import default_geometry
-from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare
+from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, declare
 from hexapod_ros.nodes.qos import LATCHED, STREAM
 from hexapod_ros.nodes.runner import run
 

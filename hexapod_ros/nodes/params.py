@@ -59,7 +59,8 @@ class ParamSpec:
         if self.choices:
             return 'one of: ' + ', '.join(self.choices)
         if self.low is not None and self.high is not None:
-            return f'a number from {self.low:g} to {self.high:g}{(" " + self.unit) if self.unit else ""}'
+            unit = f' {self.unit}' if self.unit else ''
+            return f'a number from {self.low:g} to {self.high:g}{unit}'
         return {
             ParameterType.PARAMETER_BOOL: 'true or false',
             ParameterType.PARAMETER_INTEGER: 'an integer',

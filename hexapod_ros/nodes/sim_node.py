@@ -141,13 +141,14 @@ class SimNode(Node):
 
     def _open_viewer(self):
         if not os.environ.get('DISPLAY') and not os.environ.get('WAYLAND_DISPLAY'):
-            self.get_logger().warning('headless is false but there is no display: running headless')
+            self.get_logger().warning(
+                'headless is false but there is no display: running headless')
             return None
         try:
             import mujoco.viewer
 
             return mujoco.viewer.launch_passive(self.sim.model, self.sim.data)
-        except Exception as exc:  # noqa: BLE001 - any viewer failure falls back to headless
+        except Exception as exc:
             self.get_logger().warning(f'cannot open the MuJoCo viewer ({exc}): running headless')
             return None
 
@@ -227,7 +228,7 @@ class SimNode(Node):
     def _stamp(self):
         t = self.sim.time
         sec = int(t)
-        return TimeMsg(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+        return TimeMsg(sec=sec, nanosec=round((t - sec) * 1e9) % 1_000_000_000)
 
     def _publish_odom_imu_contacts(self, stamp) -> None:
         xyz, quat = self.sim.base_pose()

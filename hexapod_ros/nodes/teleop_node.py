@@ -53,7 +53,7 @@ GAITS = ('tripod', 'ripple', 'wave')
 POSE_PARAMS = ('body_x', 'body_y', 'body_z', 'body_roll', 'body_pitch', 'body_yaw')
 
 SPECS = (
-    ParamSpec('motion', 'idle', 'what the robot does: the paper\'s w / i / s and more',
+    ParamSpec('motion', 'idle', "what the robot does: the paper's w / i / s and more",
               choices=tuple(MOTIONS)),
     ParamSpec('gait', 'tripod', 'gait pattern', choices=GAITS),
     ParamSpec('posture', 'default', 'posture preset; setting it sets body_x .. body_yaw',
@@ -65,7 +65,7 @@ SPECS = (
     ParamSpec('body_roll', 0.0, 'body roll, positive lifts the left side', 'deg', -30.0, 30.0),
     ParamSpec('body_pitch', 0.0, 'body pitch, positive lowers the nose', 'deg', -30.0, 30.0),
     ParamSpec('body_yaw', 0.0, 'body yaw, positive turns left', 'deg', -30.0, 30.0),
-    ParamSpec('speed', 1.0, 'fraction of the gait\'s fastest twist that motion commands', '',
+    ParamSpec('speed', 1.0, "fraction of the gait's fastest twist that motion commands", '',
               0.0, 1.0),
     ParamSpec('rate', 10.0, 'cmd_vel stream rate while moving', 'Hz', 1.0, 100.0),
     ParamSpec('stance_radius', DEFAULT_STANCE_RADIUS,
