@@ -116,7 +116,10 @@ class GaitNode(Node):
         now = self.get_clock().now()
         if self._last_tick is None:
             self._last_tick = now
-        dt = min(max((now - self._last_tick).nanoseconds * 1e-9, 0.0), MAX_DT)
+            return
+        dt = min((now - self._last_tick).nanoseconds * 1e-9, MAX_DT)
+        if dt <= 0.0:
+            return  # the clock stands still (sim paused or the first tick): nothing to do
         self._last_tick = now
         timeout = float(self._values['cmd_vel_timeout'])
         if (timeout > 0 and self._last_cmd_time is not None

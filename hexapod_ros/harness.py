@@ -1,0 +1,346 @@
+"""Drive and observe a running hexapod stack from Python, as a user with ``ros2`` would.
+
+Used by the integration tests, the demo and the benchmark. :class:`Stack` starts the five nodes
+as separate processes (the same way ``hexapod_bringup`` does); :class:`Probe` is an rclpy node
+that sets parameters through the parameter services exactly like ``ros2 param set`` (an int
+stays an INTEGER on the wire) and records what ``ros2 topic echo`` would show.
+
+Every wait here spins until a condition holds or a wall-clock deadline passes; motion is judged
+against sim time (the stamps the sim publishes), so a slow machine makes things slower, not
+different.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections import deque
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, Float64MultiArray
+
+from hexapod_ros import names
+from hexapod_ros.core.geometry import matrix_from_quat, matrix_to_rpy
+from hexapod_ros.ros_env import localhost_only
+
+#: node name -> module under hexapod_ros.nodes
+NODE_MODULES = {
+    names.SIM_NODE: 'sim_node',
+    names.TELEOP_NODE: 'teleop_node',
+    names.GAIT_NODE: 'gait_node',
+    names.IK_NODE: 'ik_node',
+    names.JOINT_PUBLISHER_NODE: 'joint_publisher_node',
+}
+ALL_NODES = tuple(NODE_MODULES)
+
+
+def config_path(filename: str) -> Path:
+    """A file of the package's ``config/`` folder (source tree or installed share)."""
+    from hexapod_ros.core.robot_model import _candidate_dirs
+
+    for d in _candidate_dirs():
+        p = d.parent / 'config' / filename
+        if p.is_file():
+            return p
+    raise FileNotFoundError(f'config/{filename} not found')
+
+
+def _stamp(msg_stamp) -> float:
+    return msg_stamp.sec + msg_stamp.nanosec * 1e-9
+
+
+class Stack:
+    """The five nodes as child processes; stopped (by PID) on :meth:`stop` or on exit.
+
+    :param params_files: YAML files passed to every node (``--params-file``).
+    :param overrides: node name -> {parameter: value} given as ``-p name:=value``.
+    :param use_sim_time: run teleop, gait, ik and joint_publisher on the sim's ``/clock``.
+    :param log_dir: where each node's output goes (``<node>.log``); a temp dir by default.
+    """
+
+    def __init__(self, params_files: Iterable[str | Path] = (),
+                 overrides: Mapping[str, Mapping[str, object]] | None = None,
+                 nodes: Iterable[str] = ALL_NODES, use_sim_time: bool = True,
+                 log_dir: str | Path | None = None) -> None:
+        self.params_files = [str(p) for p in params_files]
+        self.overrides = {k: dict(v) for k, v in (overrides or {}).items()}
+        self.nodes = tuple(nodes)
+        self.use_sim_time = use_sim_time
+        if log_dir is None:
+            import tempfile
+
+            log_dir = tempfile.mkdtemp(prefix='hexapod_logs_')
+        self.log_dir = Path(log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.procs: dict[str, subprocess.Popen] = {}
+        self.env = localhost_only(dict(os.environ))
+        self.env.setdefault('PYTHONUNBUFFERED', '1')
+
+    def command(self, node: str) -> list[str]:
+        cmd = [sys.executable, '-m', f'hexapod_ros.nodes.{NODE_MODULES[node]}', '--ros-args']
+        for f in self.params_files:
+            cmd += ['--params-file', f]
+        values = dict(self.overrides.get(node, {}))
+        if node != names.SIM_NODE:
+            values.setdefault('use_sim_time', self.use_sim_time)
+        for k, v in values.items():
+            text = str(v).lower() if isinstance(v, bool) else str(v)
+            cmd += ['-p', f'{k}:={text}']
+        return cmd
+
+    def start(self, node: str | None = None) -> None:
+        for n in ([node] if node else self.nodes):
+            if n in self.procs and self.procs[n].poll() is None:
+                continue
+            log = open(self.log_dir / f'{n}.log', 'ab')
+            self.procs[n] = subprocess.Popen(
+                self.command(n), env=self.env, stdout=log, stderr=subprocess.STDOUT,
+                start_new_session=True)
+            log.close()
+
+    def alive(self, node: str) -> bool:
+        p = self.procs.get(node)
+        return p is not None and p.poll() is None
+
+    def dead(self) -> list[str]:
+        """Nodes that were started and have exited."""
+        return [n for n, p in self.procs.items() if p.poll() is not None]
+
+    def log(self, node: str) -> str:
+        p = self.log_dir / f'{node}.log'
+        return p.read_text(errors='replace') if p.exists() else ''
+
+    def kill(self, node: str, sig: int = signal.SIGKILL) -> None:
+        p = self.procs.get(node)
+        if p is not None and p.poll() is None:
+            p.send_signal(sig)
+            p.wait(timeout=10)
+
+    def stop(self) -> None:
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + 10
+        for p in self.procs.values():
+            try:
+                p.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=5)
+
+    def __enter__(self) -> Stack:
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+@dataclass
+class OdomSample:
+    t: float  # sim time [s]
+    xyz: np.ndarray  # base_link position in the world [m]
+    rpy: np.ndarray  # attitude in the paper's convention R = Rx Ry Rz [rad]
+    yaw_world: float  # heading of the body x axis in the world [rad]
+    twist: np.ndarray  # (vx, vy, vz, wx, wy, wz) in base_link
+
+
+@dataclass
+class TopicStats:
+    """Arrival times (wall, monotonic) and values of one topic."""
+
+    wall: deque = field(default_factory=lambda: deque(maxlen=20000))
+    values: deque = field(default_factory=lambda: deque(maxlen=20000))
+
+    def rate(self, window: float | None = None) -> float:
+        """Mean arrival rate [Hz] over the recorded times (or the last ``window`` seconds)."""
+        w = np.asarray(self.wall)
+        if window is not None and len(w):
+            w = w[w >= w[-1] - window]
+        return 0.0 if len(w) < 2 else (len(w) - 1) / (w[-1] - w[0])
+
+
+class Probe(Node):
+    """An observer and parameter client (see the module docstring).
+
+    :param topics: which groups to record: ``odom``, ``joint_states``, ``commands``, ``clock``,
+        ``contacts``, ``cmd_vel``.
+    """
+
+    def __init__(self, topics: Iterable[str] = ('odom', 'clock'), name: str = 'hexapod_probe'):
+        super().__init__(name)
+        self.odom: deque[OdomSample] = deque(maxlen=200000)
+        self.joint_states: deque[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = deque(
+            maxlen=200000)
+        self.js_stats = TopicStats()
+        self.commands = [TopicStats() for _ in names.COMMAND_TOPICS]
+        self.contacts: deque[tuple[float, np.ndarray]] = deque(maxlen=200000)
+        self.cmd_vel: deque[np.ndarray] = deque(maxlen=10000)
+        self.sim_time = None
+        self._param_clients: dict[tuple[str, str], object] = {}
+        topics = set(topics)
+        if 'odom' in topics:
+            self.create_subscription(Odometry, names.ODOM_TOPIC, self._on_odom, 100)
+        if 'clock' in topics:
+            self.create_subscription(ClockMsg, names.CLOCK_TOPIC, self._on_clock, 10)
+        if 'joint_states' in topics:
+            self.create_subscription(JointState, names.JOINT_STATES_TOPIC, self._on_js, 100)
+        if 'commands' in topics:
+            for i, t in enumerate(names.COMMAND_TOPICS):
+                self.create_subscription(
+                    Float64, t, lambda m, i=i: self._on_command(i, m), 100)
+        if 'contacts' in topics:
+            self.create_subscription(
+                Float64MultiArray, names.FOOT_CONTACTS_TOPIC, self._on_contacts, 100)
+        if 'cmd_vel' in topics:
+            self.create_subscription(Twist, names.CMD_VEL_TOPIC, self._on_cmd_vel, 10)
+
+    # -- recording ----------------------------------------------------------------------
+    def _on_clock(self, msg: ClockMsg) -> None:
+        self.sim_time = _stamp(msg.clock)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        p, o = msg.pose.pose.position, msg.pose.pose.orientation
+        rot = matrix_from_quat(np.array([o.x, o.y, o.z, o.w]))
+        tw = msg.twist.twist
+        t = _stamp(msg.header.stamp)
+        self.odom.append(OdomSample(
+            t, np.array([p.x, p.y, p.z]), np.asarray(matrix_to_rpy(rot), float),
+            float(np.arctan2(rot[1, 0], rot[0, 0])),
+            np.array([tw.linear.x, tw.linear.y, tw.linear.z,
+                      tw.angular.x, tw.angular.y, tw.angular.z])))
+        if self.sim_time is None or t > self.sim_time:
+            self.sim_time = t
+
+    def _on_js(self, msg: JointState) -> None:
+        self.js_stats.wall.append(time.monotonic())
+        self.joint_states.append((_stamp(msg.header.stamp), np.array(msg.position),
+                                  np.array(msg.velocity), np.array(msg.effort)))
+
+    def _on_command(self, i: int, msg: Float64) -> None:
+        s = self.commands[i]
+        s.wall.append(time.monotonic())
+        s.values.append(msg.data)
+
+    def _on_contacts(self, msg: Float64MultiArray) -> None:
+        self.contacts.append((self.sim_time or 0.0, np.array(msg.data)))
+
+    def _on_cmd_vel(self, msg: Twist) -> None:
+        self.cmd_vel.append(np.array([msg.linear.x, msg.linear.y, msg.angular.z]))
+
+    # -- waiting ------------------------------------------------------------------------
+    def spin_for(self, seconds: float) -> None:
+        """Process callbacks for ``seconds`` of wall time."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            rclpy.spin_once(self, timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+
+    def wait_for(self, predicate: Callable[[], bool], timeout: float, what: str = '') -> None:
+        """Spin until ``predicate()`` holds; raise TimeoutError naming ``what`` after
+        ``timeout`` wall seconds."""
+        end = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > end:
+                raise TimeoutError(f'timed out after {timeout:g} s waiting for {what}')
+            rclpy.spin_once(self, timeout_sec=0.05)
+
+    def wait_sim(self, seconds: float, timeout: float | None = None) -> float:
+        """Spin until the sim clock advanced by ``seconds``; returns the new sim time."""
+        self.wait_for(lambda: self.sim_time is not None, 30.0, 'the sim clock')
+        start = self.sim_time
+        self.wait_for(lambda: self.sim_time >= start + seconds,
+                      timeout if timeout is not None else 20.0 + 10.0 * seconds,
+                      f'{seconds:g} s of sim time')
+        return self.sim_time
+
+    def wait_for_nodes(self, node_names: Iterable[str], timeout: float = 60.0) -> None:
+        wanted = set(node_names)
+        self.wait_for(lambda: wanted <= set(self.get_node_names()), timeout,
+                      f'nodes {sorted(wanted)} on the graph')
+
+    def wait_ready(self, timeout: float = 90.0) -> None:
+        """Wait until all five nodes are up, the sim publishes odometry, and every node's
+        parameter service answers."""
+        self.wait_for_nodes(ALL_NODES, timeout)
+        self.wait_for(lambda: len(self.odom) > 0 or self.sim_time is not None, timeout,
+                      'odometry or clock from the sim')
+        for n in ALL_NODES:
+            self._client(n, 'set_parameters', SetParameters).wait_for_service(timeout_sec=timeout)
+
+    # -- parameters ---------------------------------------------------------------------
+    def _client(self, node: str, service: str, srv_type):
+        key = (node, service)
+        if key not in self._param_clients:
+            self._param_clients[key] = self.create_client(srv_type, f'/{node}/{service}')
+        return self._param_clients[key]
+
+    def _call(self, client, request, timeout: float):
+        if not client.wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f'service {client.srv_name} not available')
+        future = client.call_async(request)
+        self.wait_for(future.done, timeout, f'a reply from {client.srv_name}')
+        return future.result()
+
+    def set_param(self, node: str, name: str, value, timeout: float = 10.0) -> SetParametersResult:
+        """What ``ros2 param set /node name value`` does: the Python type of ``value`` is the
+        ROS type sent (int -> INTEGER, float -> DOUBLE, str -> STRING, bool -> BOOL)."""
+        req = SetParameters.Request()
+        req.parameters = [Parameter(name, value=value).to_parameter_msg()]
+        res = self._call(self._client(node, 'set_parameters', SetParameters), req, timeout)
+        return res.results[0]
+
+    def get_param(self, node: str, name: str, timeout: float = 10.0):
+        req = GetParameters.Request()
+        req.names = [name]
+        res = self._call(self._client(node, 'get_parameters', GetParameters), req, timeout)
+        return Parameter.from_parameter_msg(
+            _as_parameter_msg(name, res.values[0])).value
+
+    # -- measurements -------------------------------------------------------------------
+    def odom_since(self, t0: float) -> list[OdomSample]:
+        return [s for s in self.odom if s.t >= t0]
+
+    def latest_odom(self) -> OdomSample:
+        self.wait_for(lambda: len(self.odom) > 0, 30.0, 'odometry')
+        return self.odom[-1]
+
+
+def _as_parameter_msg(name, value):
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+
+    return ParameterMsg(name=name, value=value)
+
+
+def tilt_deg(sample: OdomSample) -> float:
+    """Angle between the body's z axis and the world's [deg]."""
+    r = sample.rpy
+    rot = _rot(r)
+    return float(np.degrees(np.arccos(np.clip(rot[2, 2], -1.0, 1.0))))
+
+
+def _rot(rpy: np.ndarray) -> np.ndarray:
+    from hexapod_ros.core.geometry import rpy_to_matrix
+
+    return np.asarray(rpy_to_matrix(*rpy))
+
+
+def init_ros() -> None:
+    """``rclpy.init`` with discovery kept on this machine."""
+    localhost_only()
+    if not rclpy.ok():
+        rclpy.init()

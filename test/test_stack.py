@@ -1,0 +1,165 @@
+"""The five nodes and the MuJoCo sim over real rclpy / Fast DDS, headless: issue 3's checks.
+
+One stack is started for the module; each test sets the state it needs through the parameter
+services (as ``ros2 param set`` does) and judges motion against sim time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hexapod_ros import names
+from hexapod_ros.harness import ALL_NODES, Probe, Stack, init_ros, tilt_deg
+
+pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
+
+STEP_LENGTH = 0.08  # /gait default [m]
+CYCLE_TIME = 1.0  # /gait default [s]
+
+
+@pytest.fixture(scope='module')
+def stack(tmp_path_factory):
+    init_ros()
+    s = Stack(log_dir=tmp_path_factory.mktemp('logs'))
+    s.start()
+    probe = Probe(topics=('odom', 'clock', 'joint_states', 'commands', 'contacts'))
+    try:
+        probe.wait_ready()
+        probe.wait_sim(2.0)  # the joint publisher's ramp and settling
+        yield s, probe
+    finally:
+        probe.destroy_node()
+        s.stop()
+
+
+def _set(probe: Probe, node: str, name: str, value) -> None:
+    res = probe.set_param(node, name, value)
+    assert res.successful, f'setting {node} {name}={value!r} should be accepted: {res.reason}'
+
+
+def _all_alive(s: Stack) -> None:
+    assert not s.dead(), f'nodes died: {s.dead()}\n' + '\n'.join(
+        f'--- {n}\n{s.log(n)[-2000:]}' for n in s.dead())
+
+
+def _walk(probe: Probe, motion: str, seconds: float):
+    _set(probe, names.TELEOP_NODE, 'motion', motion)
+    t0 = probe.wait_sim(0.0)
+    probe.wait_sim(seconds)
+    return probe.odom_since(t0)
+
+
+def _check_upright(samples, what: str) -> None:
+    low = min(s.xyz[2] for s in samples)
+    tilt = max(tilt_deg(s) for s in samples)
+    assert low > 0.05, f'{what}: base must stay above 0.05 m, fell to {low:.3f} m'
+    assert tilt < 30.0, f'{what}: tilt must stay under 30 deg, reached {tilt:.1f} deg'
+
+
+def test_stands_and_holds(stack):
+    s, probe = stack
+    _set(probe, names.TELEOP_NODE, 'motion', 'idle')
+    t0 = probe.wait_sim(1.0)
+    samples = probe.odom_since(t0)
+    probe.wait_sim(2.0)
+    samples = probe.odom_since(t0)
+    z = np.array([x.xyz[2] for x in samples])
+    _check_upright(samples, 'standing')
+    assert z.max() - z.min() < 0.005, (
+        f'standing base height should be steady within 5 mm, varied {z.min():.4f}..{z.max():.4f}')
+    assert abs(z.mean() - 0.12) < 0.03, f'base height should be near 0.12 m, is {z.mean():.3f}'
+    _all_alive(s)
+
+
+def test_topic_rates(stack):
+    _, probe = stack
+    for st in probe.commands:
+        st.wall.clear()
+        st.values.clear()
+    probe.js_stats.wall.clear()
+    probe.spin_for(3.0)
+    rates = [st.rate() for st in probe.commands]
+    assert min(rates) >= 50.0, f'every command topic should carry >= 50 Hz, got {min(rates):.1f}'
+    values = np.concatenate([np.asarray(st.values) for st in probe.commands])
+    assert values.size and np.all(np.isfinite(values)), 'command values must all be finite'
+    # /joint_states against sim time: one message per 1/300 s of physics.
+    stamps = np.array([j[0] for j in probe.joint_states])
+    stamps = stamps[stamps >= stamps[-1] - 2.0]
+    rate = (len(stamps) - 1) / (stamps[-1] - stamps[0])
+    assert abs(rate - 300.0) <= 15.0, (
+        f'/joint_states should be 300 Hz +- 5 % in sim time, got {rate:.1f}')
+    wall_rate = probe.js_stats.rate(window=2.0)
+    assert wall_rate > 0.5 * 300.0, f'/joint_states wall rate collapsed: {wall_rate:.1f} Hz'
+
+
+@pytest.mark.parametrize(('name', 'value'), [
+    ('motion', 'fly'),
+    ('gait', 'gallop'),
+    ('posture', 'handstand'),
+    ('body_pitch', 'steep'),
+    ('body_pitch', float('nan')),
+    ('body_z', 5.0),
+    ('body_roll', 30.0),  # in range alone, but the right middle femur cannot reach it
+])
+def test_refused_parameter_changes_nothing(stack, name, value):
+    s, probe = stack
+    before = probe.get_param(names.TELEOP_NODE, name)
+    res = probe.set_param(names.TELEOP_NODE, name, value)
+    assert not res.successful, f'{name}={value!r} should be refused'
+    assert res.reason, 'a refusal must say why'
+    assert probe.get_param(names.TELEOP_NODE, name) == before, f'{name} must stay {before!r}'
+    probe.spin_for(0.3)
+    _all_alive(s)
+
+
+def test_integer_literal_for_double(stack):
+    _, probe = stack
+    _set(probe, names.TELEOP_NODE, 'body_pitch', -5)  # an int on the wire, as ros2 param set
+    assert probe.get_param(names.TELEOP_NODE, 'body_pitch') == -5.0
+    _set(probe, names.TELEOP_NODE, 'body_pitch', 0)
+
+
+@pytest.mark.parametrize(('motion', 'sign'), [('forward', 1.0), ('backward', -1.0)])
+def test_walks(stack, motion, sign):
+    s, probe = stack
+    start = probe.latest_odom()
+    samples = _walk(probe, motion, 10.0)
+    end = samples[-1]
+    _set(probe, names.TELEOP_NODE, 'motion', 'idle')
+    d = end.xyz[:2] - start.xyz[:2]
+    heading = math.atan2(math.sin(start.yaw_world), math.cos(start.yaw_world))
+    along = sign * (d[0] * math.cos(heading) + d[1] * math.sin(heading))
+    nominal = 2 * STEP_LENGTH / CYCLE_TIME * (end.t - samples[0].t)
+    assert along >= 0.6 * nominal, (
+        f'{motion}: should cover >= 60 % of {nominal:.2f} m, covered {along:.3f} m')
+    dyaw = math.degrees(abs(math.remainder(end.yaw_world - start.yaw_world, 2 * math.pi)))
+    assert dyaw < 10.0, f'{motion}: heading should stay within 10 deg, turned {dyaw:.1f}'
+    _check_upright(samples, motion)
+    _all_alive(s)
+
+
+def test_idle_stops_within_a_cycle(stack):
+    s, probe = stack
+    _walk(probe, 'forward', 3.0)
+    _set(probe, names.TELEOP_NODE, 'motion', 'idle')
+    t_stop = probe.wait_sim(0.0)
+    probe.wait_sim(1.5 * CYCLE_TIME + 1.0)
+    after = [x for x in probe.odom_since(t_stop + 1.5 * CYCLE_TIME)]
+    speed = max(np.linalg.norm(x.twist[:2]) for x in after)
+    assert speed < 0.03, f'base should be at rest one cycle after idle, moves {speed:.3f} m/s'
+    drift = np.linalg.norm(after[-1].xyz[:2] - after[0].xyz[:2])
+    assert drift < 0.01, f'base should hold still after stopping, drifted {drift:.3f} m'
+    forces = np.array([f for t, f in probe.contacts if t >= t_stop + 1.5 * CYCLE_TIME])
+    assert forces.size, 'expected foot contact readings after stopping'
+    down = (forces > 1.0).all(axis=0)
+    assert down.all(), f'all six feet should be down after stopping; up: {np.flatnonzero(~down)}'
+    _all_alive(s)
+
+
+def test_all_nodes_on_graph(stack):
+    s, probe = stack
+    assert set(ALL_NODES) <= set(probe.get_node_names())
+    _all_alive(s)
