@@ -56,6 +56,7 @@ class GaitNode(Node):
             kin.neutral_feet(float(self._values['stance_radius'])),
             **{n: self._values[n] for n in ENGINE_PARAMS},
         )
+        self._active_pattern = self._engine.pattern_name
         self.bad_messages = 0
         self._commanded = np.zeros(3)
         self._last_cmd_time = None
@@ -108,9 +109,9 @@ class GaitNode(Node):
                 throttle_duration_sec=2.0)
             return
         if msg.data != self._engine.pattern_name:
-            self._engine.request_pattern(msg.data)
             self.get_logger().info(f'gait pattern -> {msg.data} (switching at a safe phase)')
-            self._publish_max_twist()
+        # Always pass it on: asking for the active pattern cancels a pending switch.
+        self._engine.request_pattern(msg.data)
 
     def _tick(self) -> None:
         now = self.get_clock().now()
@@ -131,6 +132,10 @@ class GaitNode(Node):
             self._commanded = np.zeros(3)
             self._last_cmd_time = None
         feet = self._engine.step(dt)
+        if self._engine.pattern_name != self._active_pattern:
+            self._active_pattern = self._engine.pattern_name
+            self.get_logger().info(f'now walking with the {self._active_pattern} gait')
+            self._publish_max_twist()
         msg = PoseArray()
         msg.header.stamp = now.to_msg()
         msg.header.frame_id = names.GROUND_FRAME
