@@ -24,9 +24,9 @@ from hexapod_ros.core.gait import (
 from hexapod_ros.core.robot_model import default_geometry
 
 DT = 0.01  # 100 Hz
-#: Cycle time of the standard runs: 1.2 s puts every lift-off, touchdown and apex of all three
-#: patterns exactly on a 100 Hz tick (the patterns' events are at multiples of 1/12 cycle).
-T_ALIGNED = 1.2
+#: Cycle time of the standard runs: 0.96 s puts every lift-off, touchdown and apex of all three
+#: patterns exactly on a 100 Hz tick (the patterns' events are at multiples of 1/24 cycle).
+T_ALIGNED = 0.96
 MIN_SUPPORT = {'tripod': 3, 'ripple': 4, 'wave': 5}
 PATTERN_NAMES = sorted(PATTERNS)
 
@@ -130,7 +130,7 @@ def _twist_of(engine: GaitEngine, kind: str) -> tuple[float, float, float]:
 
 KINDS = ['forward', 'backward', 'sideways', 'turning', 'arc']
 STEADY = 2  # cycles of walking before the steady-state checks (start-up settles in ~1.4)
-CYCLES = 4  # length of the standard runs
+CYCLES = 6  # length of the standard runs
 
 
 @functools.cache
@@ -206,7 +206,11 @@ def test_ripple_is_a_back_to_front_wave_on_each_side(side: tuple[int, int, int])
     steps = [(mid - rear) % 1.0, (front - mid) % 1.0]
     assert np.allclose(steps, 1.0 / 3.0), f'expected rear, middle, front 1/3 cycle apart, {steps}'
     per_side = pat.swinging((np.arange(6000) + 0.5) / 6000)[:, list(side)].sum(axis=1)
-    assert np.all(per_side == 1), 'expected exactly one leg per side in swing at every phase'
+    assert per_side.max() == 1, 'expected at most one leg per side in swing at any phase'
+    gap = np.mean(per_side == 0)
+    assert abs(gap - (1.0 - 3 * pat.swing_fraction)) < 1e-3, (
+        f'expected all three feet of a side down for 1 - 3 x swing = '
+        f'{1.0 - 3 * pat.swing_fraction:.4f} of the cycle (hand-over slack), got {gap:.4f}')
 
 
 def test_wave_order_is_back_to_front_right_then_left() -> None:

@@ -148,19 +148,22 @@ _SIXTH = 1.0 / 6.0
 #:
 #: * ``tripod``: duty 1/2; legs {0, 2, 4} swing together, then {1, 3, 5} (names.TRIPODS).
 #:   Three feet always down.
-#: * ``ripple``: duty 2/3; on each side a back-to-front metachronal wave (rear, middle, front,
+#: * ``ripple``: duty 3/4; on each side a back-to-front metachronal wave (rear, middle, front,
 #:   one third of a cycle apart), the left side half a cycle after the right, so contralateral
-#:   legs are exactly out of phase and each side always has exactly one leg in swing: two legs
-#:   swing at a time, four feet always down.
-#: * ``wave``: duty 5/6; one leg at a time, back to front on the right side (2, 1, 0), then
-#:   back to front on the left (3, 4, 5).  Five feet always down.
+#:   legs are exactly out of phase.  Each swing lasts 1/4 cycle, shorter than the 1/3 cycle
+#:   between a side's lift-offs, so a side never has two legs up and hands over with 1/12 cycle
+#:   of all three down: at most two legs swing at a time, four or more feet always down, with
+#:   slack for the PID's lag at touch-down (with duty 2/3 the hand-over has none).
+#: * ``wave``: duty 7/8; one leg at a time, back to front on the right side (2, 1, 0), then
+#:   back to front on the left (3, 4, 5), 1/6 cycle apart; each swing lasts 1/8 cycle, so five
+#:   feet are always down and six for 1/24 cycle at each hand-over.
 PATTERNS: dict[str, GaitPattern] = {
     'tripod': GaitPattern('tripod', 0.5, (0.0, 0.5, 0.0, 0.5, 0.0, 0.5)),
     'ripple': GaitPattern(
-        'ripple', 2.0 * _THIRD, (2.0 * _THIRD, _THIRD, 0.0, 0.5, 5.0 * _SIXTH, _SIXTH)
+        'ripple', 0.75, (2.0 * _THIRD, _THIRD, 0.0, 0.5, 5.0 * _SIXTH, _SIXTH)
     ),
     'wave': GaitPattern(
-        'wave', 5.0 * _SIXTH, (2.0 * _SIXTH, _SIXTH, 0.0, 3.0 * _SIXTH, 4.0 * _SIXTH, 5.0 * _SIXTH)
+        'wave', 0.875, (2.0 * _SIXTH, _SIXTH, 0.0, 3.0 * _SIXTH, 4.0 * _SIXTH, 5.0 * _SIXTH)
     ),
 }
 

@@ -13,7 +13,8 @@ physics substeps. It publishes, stamped with physics time:
   (std_msgs/Float64MultiArray: floor normal force on each foot [N], leg k at index k) at
   ``odom_rate``;
 - ``/robot_description`` (std_msgs/String, latched) and ``/diagnostics`` (1 Hz: achieved real-time
-  factor, dropped messages, resets).
+  factor, dropped messages, resets, and the wall-clock period between paced control steps:
+  p50 / p99 / max over the last ``LOOP_WINDOW`` seconds, in ms).
 
 Physics is paced to wall time x ``real_time_factor`` against a fixed anchor, so pacing does not
 drift. Until the first command arrives, and whenever the command stream stops, the PID holds
@@ -25,6 +26,7 @@ start pose.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from collections.abc import Mapping
@@ -68,6 +70,36 @@ SPECS = (
               'rad', 0.0, 10.0),
 )
 MAX_CATCH_UP = 30  # control steps per timer callback before the pacing re-anchors
+LOOP_WINDOW = 10.0  # [s] of control steps (at control_rate) the loop timing covers
+
+
+class PeriodRing:
+    """Wall-clock periods between events [s], the last ``size`` of them.
+
+    :meth:`mark` (the hot path) writes one float into a preallocated numpy ring; the statistics
+    are computed only when asked (:meth:`stats_ms`, from the 1 Hz diagnostics).
+    """
+
+    def __init__(self, size: int) -> None:
+        self._periods = np.zeros(max(1, int(size)))
+        self._count = 0
+        self._last: float | None = None
+
+    def mark(self, now: float) -> None:
+        """An event at wall time ``now`` [s, monotonic]."""
+        if self._last is not None:
+            self._periods[self._count % self._periods.size] = now - self._last
+            self._count += 1
+        self._last = now
+
+    def stats_ms(self) -> tuple[float, float, float, int]:
+        """(p50, p99, max) of the recorded periods [ms] and how many there are (NaN if none)."""
+        n = min(self._count, self._periods.size)
+        if n == 0:
+            return math.nan, math.nan, math.nan, 0
+        p = self._periods[:n]
+        p50, p99 = np.percentile(p, [50.0, 99.0])
+        return float(p50 * 1e3), float(p99 * 1e3), float(p.max() * 1e3), n
 
 
 class SimNode(Node):
@@ -87,12 +119,14 @@ class SimNode(Node):
                               float(self._values['kd']))
         self._lower, self._upper = geometry.lower.reshape(-1), geometry.upper.reshape(-1)
         self._start_angles = self._start_pose(str(self._values['start_pose']))
-        self.sim.reset(joint_angles=self._start_angles)
+        self._reset_to_start()
         self.bad_messages = 0
         self.resets = 0
         self.commands_received = 0
         self.steps = 0
         self._period = self._hm.control_period
+        # Wall-clock period between the paced control steps (the 300 Hz loop's jitter).
+        self._loop_timing = PeriodRing(round(LOOP_WINDOW * float(self._values['control_rate'])))
         self._odom_every = max(1, round(float(self._values['control_rate'])
                                         / float(self._values['odom_rate'])))
 
@@ -133,11 +167,17 @@ class SimNode(Node):
             if not result.all_ok:
                 raise RuntimeError('default stance unreachable: ' + '; '.join(result.describe()))
             return result.angles.reshape(-1)
-        # lying: body on the floor, femurs raised and tibias folded in (a compact sit pose)
+        # lying: belly on the floor, legs stretched out flat (femur level, tibia level)
         angles = np.zeros((names.NUM_LEGS, 3))
-        angles[:, 1] = 0.9
-        angles[:, 2] = -1.2
-        return np.clip(angles.reshape(-1), self._lower, self._upper)
+        angles[:, 2] = self._upper.reshape(names.NUM_LEGS, 3)[:, 2] - 0.05
+        return angles.reshape(-1)
+
+    def _reset_to_start(self) -> None:
+        """Put the robot in its start pose, at rest on the floor."""
+        base_z = self.sim.settle_height(self._start_angles)
+        if self._values['start_pose'] == 'lying':
+            base_z = max(base_z, 0.5 * float(default_geometry().body_size[2]) + 1e-3)
+        self.sim.reset(base_xyz=np.array([0.0, 0.0, base_z]), joint_angles=self._start_angles)
 
     def _open_viewer(self):
         if not os.environ.get('DISPLAY') and not os.environ.get('WAYLAND_DISPLAY'):
@@ -194,6 +234,7 @@ class SimNode(Node):
             if n >= MAX_CATCH_UP:
                 self._anchor()  # fell behind: do not try to make up the lost time
                 break
+            self._loop_timing.mark(time.monotonic())
             self._step_once()
             n += 1
         if self._viewer is not None and n:
@@ -210,7 +251,7 @@ class SimNode(Node):
                 f'simulation diverged ({reason}) at t={self.sim.time:.3f} s: '
                 f'resetting to the start pose (reset #{self.resets})')
             now = self.sim.time
-            self.sim.reset(joint_angles=self._start_angles)
+            self._reset_to_start()
             self.sim.data.time = now  # keep /clock monotonic
             self._anchor()
             return
@@ -268,6 +309,8 @@ class SimNode(Node):
         if wall > w0:
             self._achieved_rtf = (sim_t - s0) / (wall - w0)
         self._rtf_window = (wall, sim_t)
+        p50, p99, worst, samples = self._loop_timing.stats_ms()
+        target_ms = self._period / float(self._values['real_time_factor']) * 1e3
         status = DiagnosticStatus()
         status.level = DiagnosticStatus.OK if self.resets == 0 else DiagnosticStatus.WARN
         status.name = f'{names.SIM_NODE}: physics'
@@ -281,6 +324,12 @@ class SimNode(Node):
                 ('commands_received', self.commands_received),
                 ('dropped_commands', self.bad_messages),
                 ('resets', self.resets),
+                # wall-clock period between paced control steps over the last LOOP_WINDOW s
+                ('loop_period_target_ms', f'{target_ms:.4f}'),
+                ('loop_period_p50_ms', f'{p50:.4f}'),
+                ('loop_period_p99_ms', f'{p99:.4f}'),
+                ('loop_period_max_ms', f'{worst:.4f}'),
+                ('loop_period_samples', samples),
             )
         ]
         msg = DiagnosticArray()

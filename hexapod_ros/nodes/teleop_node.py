@@ -65,6 +65,10 @@ SPECS = (
     ParamSpec('body_roll', 0.0, 'body roll, positive lifts the left side', 'deg', -30.0, 30.0),
     ParamSpec('body_pitch', 0.0, 'body pitch, positive lowers the nose', 'deg', -30.0, 30.0),
     ParamSpec('body_yaw', 0.0, 'body yaw, positive turns left', 'deg', -30.0, 30.0),
+    ParamSpec('stand', True, 'true: stand on the legs; false: sit down (the body is lowered to '
+              'sit_height and stays there); change it only while motion is idle'),
+    ParamSpec('sit_height', 0.045, 'base_link height above the ground when sitting', 'm',
+              0.03, 0.1),
     ParamSpec('speed', 1.0, "fraction of the gait's fastest twist that motion commands", '',
               0.0, 1.0),
     ParamSpec('rate', 10.0, 'cmd_vel stream rate while moving', 'Hz', 1.0, 100.0),
@@ -109,6 +113,9 @@ class TeleopNode(Node):
         return dict(zip(POSE_PARAMS, (p.x, p.y, p.z, p.roll, p.pitch, p.yaw), strict=True))
 
     def _pose_arrays(self, v: Mapping[str, Value]) -> tuple[np.ndarray, np.ndarray]:
+        """The body pose to command: the user's posture, or the sit pose while not standing."""
+        if not v['stand']:
+            return np.array([0.0, 0.0, float(v['sit_height'])]), np.zeros(3)
         xyz = np.array([v['body_x'], v['body_y'], v['body_z']], float)
         rpy = np.radians([v['body_roll'], v['body_pitch'], v['body_yaw']])
         return xyz, rpy
@@ -122,6 +129,16 @@ class TeleopNode(Node):
                 + '; allowed: a body pose for which every foot stays within reach')
 
     def _cross_check(self, proposed: dict[str, Value], changing: set[str]) -> str | None:
+        if 'stand' in changing and proposed['stand'] != self._values['stand'] and (
+                self._values['motion'] != 'idle' or proposed['motion'] != 'idle'):
+            return 'stand can change only while motion is idle: set motion idle first'
+        if not proposed['stand'] and proposed['motion'] != 'idle':
+            return ('the robot is sitting: motion must stay idle; set stand true to stand up '
+                    'first')
+        if 'sit_height' in changing:
+            reason = self._reachability({**proposed, 'stand': False})
+            if reason:
+                return reason
         if 'posture' in changing:
             proposed.update(self._preset_values(str(proposed['posture'])))
         if 'posture' in changing or changing & set(POSE_PARAMS):
@@ -138,7 +155,7 @@ class TeleopNode(Node):
             self.set_parameters([
                 Parameter(n, Parameter.Type.DOUBLE, float(val)) for n, val in preset.items()
             ])
-        if any(n in changed for n in (*POSE_PARAMS, 'posture')):
+        if any(n in changed for n in (*POSE_PARAMS, 'posture', 'stand', 'sit_height')):
             self._publish_pose()
         if 'gait' in changed:
             self._publish_gait()

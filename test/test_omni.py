@@ -1,0 +1,145 @@
+"""Beyond the paper, in the headless sim: turning, sideways walking, three gaits, gait switches.
+
+Support patterns are checked from the sim's foot contact forces (``/hexapod/foot_contacts``),
+not from the gait's plan.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hexapod_ros import names
+from hexapod_ros.core.gait import PATTERNS
+from hexapod_ros.harness import Probe, Stack, init_ros, tilt_deg
+
+pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
+
+CONTACT_N = 1.0  # [N] a foot pressing the floor harder than this is down
+MIN_DOWN = {'tripod': 3, 'ripple': 4, 'wave': 5}
+
+
+@pytest.fixture(scope='module')
+def stack(tmp_path_factory):
+    init_ros()
+    s = Stack(log_dir=tmp_path_factory.mktemp('logs'))
+    s.start()
+    probe = Probe(topics=('odom', 'clock', 'contacts'))
+    try:
+        probe.wait_ready()
+        probe.wait_sim(2.0)
+        yield s, probe
+    finally:
+        probe.destroy_node()
+        s.stop()
+
+
+def _set(probe: Probe, node: str, name: str, value) -> None:
+    res = probe.set_param(node, name, value)
+    assert res.successful, f'setting {node} {name}={value!r} should be accepted: {res.reason}'
+
+
+def _stop(probe: Probe) -> None:
+    _set(probe, names.TELEOP_NODE, 'motion', 'idle')
+    probe.wait_sim(2.0)
+
+
+def _upright(samples, what: str) -> None:
+    low = min(s.xyz[2] for s in samples)
+    tilt = max(tilt_deg(s) for s in samples)
+    assert low > 0.05 and tilt < 30.0, (
+        f'{what}: expected no fall (base > 0.05 m, tilt < 30 deg), got {low:.3f} m, {tilt:.1f} deg')
+
+
+def _max_twist(probe: Probe) -> np.ndarray:
+    from geometry_msgs.msg import Twist
+
+    from hexapod_ros.nodes.qos import LATCHED
+
+    got = []
+    sub = probe.create_subscription(
+        Twist, names.MAX_VELOCITY_TOPIC,
+        lambda m: got.append(np.array([m.linear.x, m.linear.y, m.angular.z])), LATCHED)
+    probe.wait_for(lambda: bool(got), 10.0, names.MAX_VELOCITY_TOPIC)
+    probe.destroy_subscription(sub)
+    return got[-1]
+
+
+def test_turns_in_place_90_degrees(stack):
+    _, probe = stack
+    wz = _max_twist(probe)[2]
+    assert wz > 0, f'the gait should offer a turning rate, got {wz}'
+    expected = (math.pi / 2) / wz
+    start = probe.latest_odom()
+    _set(probe, names.TELEOP_NODE, 'motion', 'turn_left')
+    t0 = probe.wait_sim(0.0)
+    probe.wait_sim(expected)
+    _stop(probe)
+    samples = probe.odom_since(t0)
+    end = samples[-1]
+    turned = math.degrees(math.remainder(end.yaw_world - start.yaw_world, 2 * math.pi))
+    assert abs(turned - 90.0) <= 15.0, (
+        f'turn_left for the expected {expected:.2f} s should turn 90 +- 15 deg, turned '
+        f'{turned:.1f} deg')
+    moved = np.linalg.norm(end.xyz[:2] - start.xyz[:2])
+    assert moved < 0.05, f'turning in place should not travel, moved {moved:.3f} m'
+    _upright(samples, 'turning')
+
+
+@pytest.mark.parametrize(('motion', 'sign'), [('left', 1.0), ('right', -1.0)])
+def test_walks_sideways(stack, motion, sign):
+    _, probe = stack
+    start = probe.latest_odom()
+    _set(probe, names.TELEOP_NODE, 'motion', motion)
+    t0 = probe.wait_sim(0.0)
+    probe.wait_sim(5.0)
+    _stop(probe)
+    samples = probe.odom_since(t0)
+    d = samples[-1].xyz[:2] - start.xyz[:2]
+    c, s = math.cos(start.yaw_world), math.sin(start.yaw_world)
+    along_x, along_y = d[0] * c + d[1] * s, -d[0] * s + d[1] * c
+    assert sign * along_y > 0.3, f'{motion}: expected > 0.3 m along y, got {sign * along_y:.3f}'
+    assert abs(along_x) < 0.1 * abs(along_y), (
+        f'{motion}: x drift should be under 10 % of {abs(along_y):.3f} m, got {along_x:.3f} m')
+    _upright(samples, motion)
+
+
+@pytest.mark.parametrize('gait', list(PATTERNS))
+def test_each_gait_walks_a_metre_with_its_support_pattern(stack, gait):
+    _, probe = stack
+    _set(probe, names.TELEOP_NODE, 'gait', gait)
+    probe.wait_sim(1.0)
+    start = probe.latest_odom()
+    _set(probe, names.TELEOP_NODE, 'motion', 'forward')
+    t0 = probe.wait_sim(0.0)
+    probe.wait_for(
+        lambda: np.linalg.norm(probe.latest_odom().xyz[:2] - start.xyz[:2]) >= 1.0, 60.0,
+        f'{gait}: the base to cover 1 m')
+    t1 = probe.wait_sim(0.0)
+    _stop(probe)
+    samples = probe.odom_since(t0)
+    _upright(samples, gait)
+    # Steady walking only: skip the first cycle (start-up).
+    forces = np.array([f for t, f in probe.contacts if t0 + 1.0 <= t <= t1])
+    down = (forces > CONTACT_N).sum(axis=1)
+    held = np.mean(down >= MIN_DOWN[gait])
+    assert held >= 0.98, (
+        f'{gait}: expected >= {MIN_DOWN[gait]} feet down (from sim contacts) in >= 98 % of '
+        f'samples, got {held:.1%} (min {down.min()} feet)')
+    _set(probe, names.TELEOP_NODE, 'gait', 'tripod')
+
+
+def test_gait_switch_mid_walk(stack):
+    _, probe = stack
+    _set(probe, names.TELEOP_NODE, 'motion', 'forward')
+    t0 = probe.wait_sim(2.0)
+    for gait in ('wave', 'ripple', 'tripod'):
+        _set(probe, names.TELEOP_NODE, 'gait', gait)
+        probe.wait_sim(3.0)
+    _stop(probe)
+    samples = probe.odom_since(t0)
+    _upright(samples, 'gait switches')
+    d = np.linalg.norm(samples[-1].xyz[:2] - samples[0].xyz[:2])
+    assert d > 0.5, f'walking through three gait switches should still progress, moved {d:.3f} m'
