@@ -1,11 +1,12 @@
-# A stiffer PID set for the MuJoCo joints, for better posture tracking than the original's
-# kp 50 / ki 0.01 / kd 1.0. Overrides only the sim's gains; load it after hexapod.yaml:
+# A stiffer PID set for the MuJoCo joints than the paper's kp 50 / ki 0.01 / kd 1.0, for better
+# posture and support-pattern tracking. Overrides only the sim's gains; load it after hexapod.yaml:
 #   ros2 launch hexapod_ros hexapod.launch.py gains_file:=<share>/config/stiff_gains.yaml
 #   hexapod_bringup --gains-file stiff_gains.yaml
-# Values are provisional (to be tuned).
+# kd stays at 4: the torque is held for a whole 3.3 ms control period, so derivative feedback is
+# stable only while kd < ~2 x (joint inertia + armature) x 300 Hz; kd 6 makes the tibias chatter.
 
 mujoco_sim:
   ros__parameters:
     kp: 400.0
-    ki: 20.0
-    kd: 6.0
+    ki: 50.0
+    kd: 4.0
