@@ -154,16 +154,17 @@ _SIXTH = 1.0 / 6.0
 #:   between a side's lift-offs, so a side never has two legs up and hands over with 1/12 cycle
 #:   of all three down: at most two legs swing at a time, four or more feet always down, with
 #:   slack for the PID's lag at touch-down (with duty 2/3 the hand-over has none).
-#: * ``wave``: duty 7/8; one leg at a time, back to front on the right side (2, 1, 0), then
-#:   back to front on the left (3, 4, 5), 1/6 cycle apart; each swing lasts 1/8 cycle, so five
-#:   feet are always down and six for 1/24 cycle at each hand-over.
+#: * ``wave``: duty 5/6; one leg at a time, back to front on the right side (2, 1, 0), then
+#:   back to front on the left (3, 4, 5), 1/6 cycle apart.  Five feet always down.  (A duty of
+#:   7/8 would give each hand-over slack, but its 1/8-cycle swings are too fast for the paper's
+#:   gains to track: in MuJoCo 5/6 holds five feet down in 99.7 % of samples, 7/8 in 98.3 %.)
 PATTERNS: dict[str, GaitPattern] = {
     'tripod': GaitPattern('tripod', 0.5, (0.0, 0.5, 0.0, 0.5, 0.0, 0.5)),
     'ripple': GaitPattern(
         'ripple', 0.75, (2.0 * _THIRD, _THIRD, 0.0, 0.5, 5.0 * _SIXTH, _SIXTH)
     ),
     'wave': GaitPattern(
-        'wave', 0.875, (2.0 * _SIXTH, _SIXTH, 0.0, 3.0 * _SIXTH, 4.0 * _SIXTH, 5.0 * _SIXTH)
+        'wave', 5.0 * _SIXTH, (2.0 * _SIXTH, _SIXTH, 0.0, 3.0 * _SIXTH, 4.0 * _SIXTH, 5.0 * _SIXTH)
     ),
 }
 
