@@ -1,0 +1,87 @@
+"""Stand-up and sit-down in the headless sim: the robot starts lying flat, sits when its legs
+come under it, stands when asked (``ros2 param set /teleop stand true``), and sits down again."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hexapod_ros import names
+from hexapod_ros.core.kinematics import DEFAULT_BODY_HEIGHT
+from hexapod_ros.harness import Probe, Stack, init_ros, tilt_deg
+
+pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
+
+SIT_HEIGHT = 0.045  # /teleop sit_height default [m]
+
+
+@pytest.fixture(scope='module')
+def stack(tmp_path_factory):
+    init_ros()
+    s = Stack(overrides={names.SIM_NODE: {'start_pose': 'lying'},
+                         names.TELEOP_NODE: {'stand': False}},
+              log_dir=tmp_path_factory.mktemp('logs'))
+    s.start()
+    probe = Probe(topics=('odom', 'clock', 'contacts'))
+    try:
+        probe.wait_ready()
+        yield s, probe
+    finally:
+        probe.destroy_node()
+        s.stop()
+
+
+def _height(probe: Probe, seconds: float) -> np.ndarray:
+    t0 = probe.wait_sim(0.0)
+    probe.wait_sim(seconds)
+    return np.array([s.xyz[2] for s in probe.odom_since(t0)])
+
+
+def _set(probe: Probe, name: str, value) -> None:
+    res = probe.set_param(names.TELEOP_NODE, name, value)
+    assert res.successful, f'{name}={value!r} should be accepted: {res.reason}'
+
+
+def test_starts_lying_then_sits(stack):
+    _, probe = stack
+    first = probe.odom[0] if probe.odom else probe.latest_odom()
+    assert first.xyz[2] < 0.035, (
+        f'expected to start lying (base < 0.035 m), got {first.xyz[2]:.3f}')
+    probe.wait_sim(3.0)  # the joint publisher's ramp brings the legs under the body
+    z = _height(probe, 1.0)
+    assert abs(z.mean() - SIT_HEIGHT) < 0.01, (
+        f'sitting: base should be at sit_height {SIT_HEIGHT} m +- 1 cm, is {z.mean():.3f}')
+
+
+def test_walking_is_refused_while_sitting(stack):
+    _, probe = stack
+    res = probe.set_param(names.TELEOP_NODE, 'motion', 'forward')
+    assert not res.successful and 'stand' in res.reason, (
+        f'motion forward while sitting should be refused naming stand, got {res}')
+
+
+def test_stands_up_when_asked(stack):
+    _, probe = stack
+    _set(probe, 'stand', True)
+    probe.wait_sim(4.0)  # 0.075 m at posture_rate_linear 0.05 m/s, then settle
+    t0 = probe.wait_sim(0.0)
+    z = _height(probe, 1.0)
+    assert abs(z.mean() - DEFAULT_BODY_HEIGHT) < 0.015, (
+        f'standing: base should reach {DEFAULT_BODY_HEIGHT} m +- 1.5 cm, is {z.mean():.3f}')
+    forces = np.array([f for t, f in probe.contacts if t >= t0])
+    assert (forces > 1.0).all(axis=0).all(), 'all six feet should be down when standing'
+    assert max(tilt_deg(s) for s in probe.odom_since(t0)) < 3.0, 'standing should be level'
+
+
+def test_sits_down_when_asked(stack):
+    _, probe = stack
+    _set(probe, 'motion', 'forward')
+    res = probe.set_param(names.TELEOP_NODE, 'stand', False)
+    assert not res.successful, 'sitting down while walking should be refused'
+    _set(probe, 'motion', 'idle')
+    probe.wait_sim(2.0)
+    _set(probe, 'stand', False)
+    probe.wait_sim(3.0)
+    z = _height(probe, 1.0)
+    assert abs(z.mean() - SIT_HEIGHT) < 0.01, (
+        f'sat down: base should be at sit_height {SIT_HEIGHT} m +- 1 cm, is {z.mean():.3f}')
