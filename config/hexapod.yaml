@@ -50,5 +50,6 @@ mujoco_sim:
     real_time_factor: 1.0   # physics time per wall-clock time
     headless: true          # false opens the MuJoCo viewer (needs a display)
     friction: 1.0           # foot-ground sliding friction, as the paper states
+    clock_rate: 100.0       # /clock rate [Hz] (each node on sim time wakes for every tick)
     odom_rate: 100.0        # /hexapod/odom rate [Hz]
     start_pose: standing    # pose the robot starts in

@@ -7,7 +7,8 @@ the measured angle and velocity, clamps it to the URDF effort limit, and holds i
 physics substeps. It publishes, stamped with physics time:
 
 - ``/joint_states`` (sensor_msgs/JointState: position, velocity, effort) every control step;
-- ``/clock`` (rosgraph_msgs/Clock) every control step, so the other nodes run on sim time;
+- ``/clock`` (rosgraph_msgs/Clock) at ``clock_rate`` (100 Hz), so the other nodes run on sim
+  time;
 - ``/hexapod/odom`` (nav_msgs/Odometry, ground truth ``odom`` -> ``base_link``, twist in
   ``base_link``), ``/hexapod/imu`` (sensor_msgs/Imu) and ``/hexapod/foot_contacts``
   (std_msgs/Float64MultiArray: floor normal force on each foot [N], leg k at index k) at
@@ -62,6 +63,8 @@ SPECS = (
     ParamSpec('real_time_factor', 1.0, 'sim seconds per wall second', '', 0.01, 50.0),
     ParamSpec('headless', True, 'run without the MuJoCo viewer', read_only=True),
     ParamSpec('friction', 1.0, 'sliding friction coefficient of floor and feet', '', 0.0, 10.0),
+    ParamSpec('clock_rate', 100.0, 'rate of /clock (every node on sim time wakes for each one)',
+              'Hz', 10.0, 2000.0, read_only=True),
     ParamSpec('odom_rate', 100.0, 'rate of /hexapod/odom, /hexapod/imu, foot contacts', 'Hz',
               1.0, 1000.0, read_only=True),
     ParamSpec('start_pose', 'standing', 'pose the robot starts in', choices=START_POSES,
@@ -127,8 +130,9 @@ class SimNode(Node):
         self._period = self._hm.control_period
         # Wall-clock period between the paced control steps (the 300 Hz loop's jitter).
         self._loop_timing = PeriodRing(round(LOOP_WINDOW * float(self._values['control_rate'])))
-        self._odom_every = max(1, round(float(self._values['control_rate'])
-                                        / float(self._values['odom_rate'])))
+        rate = float(self._values['control_rate'])
+        self._odom_every = max(1, round(rate / float(self._values['odom_rate'])))
+        self._clock_every = max(1, round(rate / float(self._values['clock_rate'])))
 
         self._js_pub = self.create_publisher(JointState, names.JOINT_STATES_TOPIC, STREAM)
         self._clock_pub = self.create_publisher(ClockMsg, names.CLOCK_TOPIC, STREAM)
@@ -256,7 +260,8 @@ class SimNode(Node):
             self._anchor()
             return
         stamp = self._stamp()
-        self._clock_pub.publish(ClockMsg(clock=stamp))
+        if self.steps % self._clock_every == 0:
+            self._clock_pub.publish(ClockMsg(clock=stamp))
         js = self._js
         js.header.stamp = stamp
         js.position = self.sim.joint_positions().tolist()
