@@ -8,6 +8,9 @@ Prints
       steps/s and as a real-time factor (rate / control rate);
   and the ratio of (b)'s physics throughput (control steps/s * n_substeps) to (a).
 
+The measurements are :func:`hexapod_ros.benchmark.mj_step_rate` and
+:func:`hexapod_ros.benchmark.control_step_rate`, also part of ``hexapod_benchmark``.
+
 Usage: ``python scripts/bench_sim.py [--seconds S]`` (S of simulated time per measurement).
 """
 
@@ -15,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import mujoco
@@ -26,9 +28,7 @@ try:
 except ImportError:  # running from a checkout without installing the package
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hexapod_ros.core.kinematics import DEFAULT_BODY_HEIGHT, Kinematics
-from hexapod_ros.sim.model import build_model
-from hexapod_ros.sim.simulation import Simulation
+from hexapod_ros.benchmark import control_step_rate, mj_step_rate, standing_simulation
 
 
 def main() -> None:
@@ -42,33 +42,17 @@ def main() -> None:
     parser.add_argument('--control-rate', type=float, default=300.0, help='[Hz] (default 300)')
     args = parser.parse_args()
 
-    hm = build_model(control_rate=args.control_rate)
-    kin = Kinematics(hm.geometry)
-    stand = kin.solve(kin.neutral_feet(), [0, 0, DEFAULT_BODY_HEIGHT], [0, 0, 0]).angles
-    sim = Simulation(hm)
+    sim, stand = standing_simulation(args.control_rate)
+    hm = sim.hm
     dt = hm.timestep
     print(
         f'model: nq {hm.model.nq}, nv {hm.model.nv}, nu {hm.model.nu}, timestep '
         f'{dt * 1000:.4f} ms, {hm.n_substeps} substeps per {1000 * hm.control_period:.3f} ms '
         f'control period, mujoco {mujoco.__version__}'
     )
-
-    # (a) raw mj_step, holding the torques of a settled stand.
-    sim.reset(joint_angles=stand.reshape(-1))
-    sim.run(0.5)
-    n_phys = round(args.seconds / dt)
-    t0 = time.perf_counter()
-    mujoco.mj_step(hm.model, sim.data, nstep=n_phys)
-    raw = n_phys / (time.perf_counter() - t0)
+    raw = mj_step_rate(sim, stand, args.seconds)
     print(f'(a) mj_step:       {raw:12,.0f} physics steps/s   real-time factor {raw * dt:7.1f}')
-
-    # (b) Simulation.control_step, unpaced.
-    sim.reset(joint_angles=stand.reshape(-1))
-    n_ctrl = round(args.seconds / hm.control_period)
-    t0 = time.perf_counter()
-    for _ in range(n_ctrl):
-        sim.control_step()
-    ctrl = n_ctrl / (time.perf_counter() - t0)
+    ctrl = control_step_rate(sim, stand, args.seconds)
     print(
         f'(b) control_step:  {ctrl:12,.0f} control steps/s   real-time factor '
         f'{ctrl / args.control_rate:7.1f}  ({ctrl * hm.n_substeps:,.0f} physics steps/s)'

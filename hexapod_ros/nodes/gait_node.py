@@ -52,10 +52,8 @@ class GaitNode(Node):
         super().__init__(names.GAIT_NODE, **kwargs)
         self._values = declare(self, SPECS)
         kin = Kinematics(default_geometry())
-        self._engine = GaitEngine(
-            kin.neutral_feet(float(self._values['stance_radius'])),
-            **{n: self._values[n] for n in ENGINE_PARAMS},
-        )
+        self._neutral = kin.neutral_feet(float(self._values['stance_radius']))
+        self._engine = GaitEngine(self._neutral, **{n: self._values[n] for n in ENGINE_PARAMS})
         self._active_pattern = self._engine.pattern_name
         self.bad_messages = 0
         self._commanded = np.zeros(3)
@@ -65,13 +63,24 @@ class GaitNode(Node):
         self._max_pub = self.create_publisher(Twist, names.MAX_VELOCITY_TOPIC, LATCHED)
         self.create_subscription(Twist, names.CMD_VEL_TOPIC, self._on_cmd_vel, STREAM)
         self.create_subscription(String, names.GAIT_PATTERN_TOPIC, self._on_pattern, LATCHED)
-        self._guard = ParameterGuard(self, SPECS, self._apply)
+        self._guard = ParameterGuard(self, SPECS, self._apply, self._cross_check)
         self._timer = self.create_timer(1.0 / float(self._values['rate']), self._tick)
         self._publish_max_twist()
 
     @property
     def engine(self) -> GaitEngine:
         return self._engine
+
+    def _cross_check(self, proposed: dict[str, Value], changing: set[str]) -> str | None:
+        # What the engine would refuse in _apply (e.g. step_length 0) is refused here, before
+        # rclpy stores it: an exception in the post-set callback would kill the node.
+        if not changing & set(ENGINE_PARAMS):
+            return None
+        try:
+            GaitEngine(self._neutral, **{n: proposed[n] for n in ENGINE_PARAMS})
+        except ValueError as exc:
+            return f'the gait engine refuses it: {exc}'
+        return None
 
     def _apply(self, changed: Mapping[str, Value]) -> None:
         self._values.update(changed)

@@ -172,6 +172,9 @@ class ParameterGuard:
         changing = set()
         for p in params:
             spec = self._specs.get(p.name)
+            if not p.name:
+                # rclpy's undeclared-name check tests any(names), which an empty name passes
+                return self._refuse('a parameter name must not be empty')
             if spec is None:
                 continue  # use_sim_time and other parameters rclpy owns
             reason = check_value(spec, p.value)

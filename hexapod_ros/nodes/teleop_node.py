@@ -151,8 +151,9 @@ class TeleopNode(Node):
         if 'posture' in changed:
             preset = self._preset_values(str(changed['posture']))
             # Mirror the preset into the body_* parameters so `ros2 param get` tells the truth.
+            # Atomically: one by one, a mix of old and new values may be unreachable and refused.
             self._values.update(preset)
-            self.set_parameters([
+            self.set_parameters_atomically([
                 Parameter(n, Parameter.Type.DOUBLE, float(val)) for n, val in preset.items()
             ])
         if any(n in changed for n in (*POSE_PARAMS, 'posture', 'stand', 'sit_height')):
