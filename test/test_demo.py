@@ -1,0 +1,111 @@
+"""hexapod_demo --quick end to end: the five nodes, MuJoCo, and the measured figures it reports.
+
+One run of ``python -m hexapod_ros.demo --quick --no-video`` (what the ``hexapod_demo`` console
+script runs) for the module; the tests read its report.json. The sim runs at 0.6 x real time so
+that a busy two-core machine (five node processes, the demo's observer, other tests) cannot
+starve the control nodes into uneven walking; the figures are judged against sim time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
+
+REPO = Path(__file__).resolve().parents[1]
+TIMEOUT = 240  # [s] a loaded machine is slower; the run itself takes ~60 s on two cores
+ARGS = ('--quick', '--no-video', '--real-time-factor', '0.6')
+
+
+@pytest.fixture(scope='module')
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp('demo_out')
+    env = dict(os.environ)  # conftest.py set the localhost discovery range and a domain id
+    env['PYTHONPATH'] = os.pathsep.join(filter(None, [str(REPO), env.get('PYTHONPATH')]))
+    res = subprocess.run(
+        [sys.executable, '-m', 'hexapod_ros.demo', *ARGS, '--out', str(out)],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+    )
+    assert res.returncode == 0, (
+        f'hexapod_demo should exit 0, exited {res.returncode}\n{res.stdout[-3000:]}\n'
+        f'{res.stderr[-3000:]}'
+    )
+    report = json.loads((out / 'report.json').read_text())
+    return out, report['runs']['paper'], res.stdout
+
+
+def _by_phase(rows, phase):
+    found = [r for r in rows if r['phase'] == phase]
+    assert found, f'expected a row for phase {phase!r}, got {[r["phase"] for r in rows]}'
+    return found[0]
+
+
+@pytest.mark.parametrize(
+    'name',
+    [
+        'report.md',
+        'report.json',
+        'foot_path.png',
+        'joint_tracking.png',
+        'attitude.png',
+        'walk_path.png',
+    ],
+)
+def test_writes_its_files(demo, name):
+    out, _, _ = demo
+    path = out / name
+    assert path.is_file() and path.stat().st_size > 0, f'expected {path} to be written'
+
+
+def test_prints_progress_and_table(demo):
+    _, _, stdout = demo
+    assert 'walk forward' in stdout and 'Goals (issue 4)' in stdout, stdout[-2000:]
+
+
+def test_no_falls(demo):
+    _, run, _ = demo
+    assert run['falls'] == [], f'the robot must not fall: {run["falls"]}'
+    assert run['min_height'] > 0.05, f'base went down to {run["min_height"]:.3f} m'
+
+
+def test_forward_speed_near_nominal(demo):
+    _, run, _ = demo
+    walk = _by_phase(run['walks'], 'walk forward')
+    assert walk['nominal_speed'] > 0, 'nominal speed must come from /hexapod/gait/max_velocity'
+    assert abs(walk['speed_ratio'] - 1.0) <= 0.2, (
+        f'forward speed should be within 20 % of nominal {walk["nominal_speed"]:.3f} m/s, '
+        f'measured {walk["speed"]:.3f} m/s ({100 * walk["speed_ratio"]:.0f} %)'
+    )
+
+
+def test_pitch_down_preset_pitches_ten_degrees(demo):
+    _, run, _ = demo
+    row = _by_phase(run['standing'], 'preset pitch_down')
+    pitch = row['measured']['pitch']
+    assert abs(pitch - 10.0) <= 2.0, f'pitch_down should measure 10 +- 2 deg, got {pitch:.2f}'
+    assert abs(row['measured']['roll']) <= 2.0, f'and no roll, got {row["measured"]["roll"]:.2f}'
+
+
+def test_swings_are_measured(demo):
+    _, run, _ = demo
+    apex = _by_phase(run['apex'], 'walk forward')
+    assert apex['swings'] >= 6, f'expected several complete swings, found {apex["swings"]}'
+    assert 0.5 * apex['step_height'] < apex['mean'] < 1.5 * apex['step_height'], (
+        f'swing apex {apex["mean"]:.4f} m should be near step_height {apex["step_height"]} m'
+    )
+
+
+def test_stops_with_all_feet_down(demo):
+    _, run, _ = demo
+    stop = run['stops'][-1]
+    assert stop['feet_down'] == 6, f'all six feet should be down after stopping: {stop}'
