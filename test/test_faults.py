@@ -1,0 +1,278 @@
+"""Faults against a running stack: killed nodes, a diverging simulation, and respawn.
+
+- The gait or the IK node killed (SIGKILL) while walking: the command stream stops, the sim holds
+  the last commands and the robot stays standing; started again, walking resumes.
+- The joint publisher killed: the command stream stops and the sim holds position (it never goes
+  limp); started again, it ramps back in from the measured pose.
+- A diverging simulation, forced through the public interface (``kp`` at the top of its range
+  with ``kd`` 0 drives the joints past the divergence speed): the sim reports it (``resets`` in
+  ``/diagnostics``, an error in its log), resets to its start pose, keeps publishing finite
+  odometry, and stands again once the gains are back.
+- ``hexapod_bringup --respawn`` restarts a control node killed with SIGKILL (its own five nodes,
+  on a domain of their own, before this module's stack starts).
+
+Everything is judged against sim time, except the respawn delay.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from geometry_msgs.msg import PoseArray
+from rclpy.executors import SingleThreadedExecutor
+
+from hexapod_ros import names
+from hexapod_ros.benchmark import DiagnosticsLog
+from hexapod_ros.harness import Probe, Stack, init_ros, tilt_deg
+from hexapod_ros.ros_env import localhost_only
+
+pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
+
+HOLD = 3.0  # [s] of sim time a killed node stays dead
+STEP_LENGTH = 0.08  # /gait default [m]
+CYCLE_TIME = 1.0  # /gait default [s]
+PAPER_GAINS = {'kp': 50.0, 'ki': 0.01, 'kd': 1.0}  # /mujoco_sim defaults
+DIVERGING_GAINS = {'kp': 10000.0, 'kd': 0.0}  # both in range; the joints run away
+
+
+# --- respawn (its own stack, on its own domain; runs first, before the module stack) -------
+def _pids(text: str, verb: str, node: str) -> list[int]:
+    return [int(p) for p in re.findall(rf'{verb} {node} \(pid (\d+)\)', text)]
+
+
+def test_bringup_respawn_restarts_a_killed_node(tmp_path):
+    env = localhost_only(dict(os.environ))
+    domain = (int(env['ROS_DOMAIN_ID']) + 1) % 233  # beside this module's stack
+    env.update(ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED='1')
+    err = tmp_path / 'bringup.err'
+    with open(err, 'wb') as f:
+        proc = subprocess.Popen(
+            [sys.executable, '-m', 'hexapod_ros.bringup', '--respawn', '--respawn-delay', '0.5'],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=f,
+            start_new_session=True,
+        )
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node('respawn_probe', context=ctx)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    arrivals: list[float] = []
+    node.create_subscription(
+        PoseArray, names.FOOT_TARGETS_TOPIC, lambda _m: arrivals.append(time.monotonic()), 10
+    )
+
+    def spin_until(pred, timeout: float, what: str) -> None:
+        end = time.monotonic() + timeout
+        while not pred():
+            assert proc.poll() is None, (
+                f'hexapod_bringup exited ({proc.returncode}):\n{err.read_text()[-3000:]}'
+            )
+            assert time.monotonic() < end, f'timed out after {timeout:g} s waiting for {what}'
+            executor.spin_once(timeout_sec=0.05)
+
+    try:
+        spin_until(lambda: len(arrivals) >= 10, 90.0, 'foot targets from the first gait node')
+        first = _pids(err.read_text(), 'started', names.GAIT_NODE)
+        assert len(first) == 1, f'expected one "started gait (pid N)" line:\n{err.read_text()}'
+        os.kill(first[0], signal.SIGKILL)
+        killed_at = time.monotonic()
+        spin_until(
+            lambda: _pids(err.read_text(), 'restarted', names.GAIT_NODE),
+            30.0,
+            'hexapod_bringup to restart gait',
+        )
+        again = _pids(err.read_text(), 'restarted', names.GAIT_NODE)[0]
+        assert again != first[0], f'the restarted gait should be a new process, pid {again}'
+        # Foot targets from the new process (the killed one cannot publish any more).
+        spin_until(
+            lambda: sum(t > killed_at + 1.0 for t in arrivals) >= 20,
+            60.0,
+            'foot targets from the respawned gait node',
+        )
+        log = err.read_text()
+        assert not _pids(log, 'restarted', names.SIM_NODE), f'the sim must not restart:\n{log}'
+    finally:
+        executor.remove_node(node)
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGTERM)
+            try:
+                proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=10)
+    assert proc.returncode == 0, (
+        f'hexapod_bringup should stop cleanly on SIGTERM, exit {proc.returncode}'
+    )
+
+
+# --- the module's stack --------------------------------------------------------------------
+@pytest.fixture(scope='module')
+def rig(tmp_path_factory):
+    init_ros()
+    s = Stack(log_dir=tmp_path_factory.mktemp('logs'))
+    s.start()
+    probe = Probe(topics=('odom', 'clock', 'commands'), name='faults_probe')
+    diag = DiagnosticsLog(probe)
+    try:
+        probe.wait_ready()
+        probe.wait_sim(2.0)  # the joint publisher's start-up ramp
+        yield s, probe, diag
+    finally:
+        probe.destroy_node()
+        s.stop()
+
+
+def _set(probe: Probe, node: str, name: str, value) -> None:
+    res = probe.set_param(node, name, value)
+    assert res.successful, f'setting /{node} {name}={value!r} should be accepted: {res.reason}'
+
+
+def _upright(samples, what: str) -> None:
+    assert samples, f'{what}: expected odometry'
+    low = min(x.xyz[2] for x in samples)
+    tilt = max(tilt_deg(x) for x in samples)
+    assert low > 0.05, f'{what}: the base must stay above 0.05 m, went down to {low:.3f} m'
+    assert tilt < 30.0, f'{what}: tilt must stay under 30 deg, reached {tilt:.1f} deg'
+
+
+def _forward(a, b) -> float:
+    """Distance from odom sample ``a`` to ``b`` along ``a``'s heading [m]."""
+    d = b.xyz[:2] - a.xyz[:2]
+    return float(d[0] * math.cos(a.yaw_world) + d[1] * math.sin(a.yaw_world))
+
+
+def _last_command_wall(probe: Probe) -> float:
+    return max((s.wall[-1] for s in probe.commands if s.wall), default=-math.inf)
+
+
+def _commands_since(probe: Probe, wall: float) -> int:
+    return sum(sum(1 for t in s.wall if t > wall) for s in probe.commands)
+
+
+def _alive(s: Stack) -> None:
+    dead = {n: s.procs[n].returncode for n in s.dead()}
+    assert not dead, f'nodes died (exit codes): {dead}\n' + '\n'.join(
+        f'--- {n}\n{s.log(n)[-3000:]}' for n in dead
+    )
+
+
+@pytest.mark.parametrize('node', [names.GAIT_NODE, names.IK_NODE, names.JOINT_PUBLISHER_NODE])
+def test_killed_node_while_walking_the_sim_holds_and_walking_resumes(rig, node):
+    s, probe, diag = rig
+    _set(probe, names.TELEOP_NODE, 'motion', 'forward')
+    probe.wait_sim(2.0 * CYCLE_TIME)
+    walking = probe.latest_odom()
+
+    s.kill(node)  # SIGKILL
+    killed_wall = time.monotonic()
+    t_kill = probe.wait_sim(0.0)
+    z_kill = probe.latest_odom().xyz[2]
+    try:
+        # Messages already in flight when the node died are still delivered: count from 0.5 s.
+        probe.wait_for(
+            lambda: bool(diag.history) and diag.history[-1][0] > killed_wall + 0.5,
+            10.0,
+            'a /diagnostics message 0.5 s after the kill',
+        )
+        received = diag.latest['commands_received']
+        probe.wait_sim(HOLD)
+        held = probe.odom_since(t_kill)
+        _upright(held, f'{node} killed')
+        late = _commands_since(probe, killed_wall + 0.5)
+        assert late == 0, f'with {node} dead the command stream should stop, {late} commands came'
+        assert diag.wait_next(probe)['commands_received'] == received, (
+            'the sim should receive no commands while the chain is broken'
+        )
+        z = np.array([x.xyz[2] for x in held])
+        assert np.abs(z - z_kill).max() < 0.01, (
+            f'{node} killed: the sim should hold position, the base height within 1 cm of '
+            f'{z_kill:.3f} m; it ranged {z.min():.3f}..{z.max():.3f} m'
+        )
+        drift = np.linalg.norm(held[-1].xyz[:2] - held[0].xyz[:2])
+        assert drift < 0.05, f'{node} killed: the robot should stand still, it moved {drift:.3f} m'
+    finally:
+        s.start(node)  # also after a failure: the next tests need the whole chain
+    probe.wait_for(
+        lambda: _last_command_wall(probe) > killed_wall + 0.5,
+        60.0,
+        f'the command stream to resume after restarting {node}',
+    )
+    t_back = probe.wait_sim(0.0)
+    start = probe.latest_odom()
+    probe.wait_sim(4.0)
+    after = probe.odom_since(t_back)
+    _upright(after, f'{node} restarted')
+    moved = _forward(start, after[-1])
+    nominal = 2 * STEP_LENGTH / CYCLE_TIME * 4.0
+    assert moved > 0.5 * nominal, (
+        f'walking should resume after restarting {node}: >= {0.5 * nominal:.2f} m forward '
+        f'(half the nominal stride speed) in 4 s of sim time, '
+        f'moved {moved:.3f} m (before the kill it was at {walking.xyz[:2]})'
+    )
+    _set(probe, names.TELEOP_NODE, 'motion', 'idle')
+    probe.wait_sim(1.5 * CYCLE_TIME)
+    _alive(s)
+
+
+def test_diverging_simulation_is_reported_reset_and_recovers(rig):
+    s, probe, diag = rig
+    if np.linalg.norm(probe.latest_odom().xyz[:2]) < 0.1:  # away from the start pose first
+        _set(probe, names.TELEOP_NODE, 'motion', 'forward')
+        probe.wait_sim(2.0)
+    _set(probe, names.TELEOP_NODE, 'motion', 'idle')
+    probe.wait_sim(1.5 * CYCLE_TIME)
+    resets0 = diag.wait_next(probe)['resets']
+    away = probe.latest_odom().xyz  # walked away from the start in the tests before
+    t0 = probe.wait_sim(0.0)
+    try:
+        for name, value in DIVERGING_GAINS.items():
+            _set(probe, names.SIM_NODE, name, value)
+        diag.wait_until(
+            probe,
+            lambda v: v['resets'] > resets0,
+            30.0,
+            'the sim to report a reset in /diagnostics',
+        )
+    finally:
+        for name, value in PAPER_GAINS.items():
+            _set(probe, names.SIM_NODE, name, value)
+    t_restored = probe.wait_sim(0.0)
+    log = s.log(names.SIM_NODE)
+    resets = [float(t) for t in re.findall(r'simulation diverged \(.*?\) at t=([0-9.]+) s', log)]
+    assert resets, f'the sim should log an error "simulation diverged ...":\n{log[-2000:]}'
+    assert '[ERROR]' in log, 'the divergence should be logged as an error'
+    status = diag.latest
+    assert status['resets'] >= 1, f'/diagnostics should report resets >= 1: {status}'
+
+    probe.wait_sim(3.0)
+    samples = probe.odom_since(t0)
+    values = np.array([np.concatenate([x.xyz, x.rpy, x.twist]) for x in samples])
+    assert np.all(np.isfinite(values)), 'the sim must publish finite odometry throughout'
+    # Right after a reset the base is back at the start pose: over the origin.
+    t_reset = next(t for t in resets if t >= t0)
+    first_after = next(x for x in samples if x.t > t_reset)
+    assert np.linalg.norm(first_after.xyz[:2]) < 0.05, (
+        f'after the reset at t={t_reset:.3f} s the base should be back over the origin, '
+        f'is at {first_after.xyz[:2]} (it was at {away[:2]} before)'
+    )
+    # With the gains back it stands again, and stays reset-free.
+    settled = probe.odom_since(t_restored + 2.0)
+    _upright(settled, 'after the gains are restored')
+    n1 = diag.wait_next(probe)['resets']
+    probe.wait_sim(1.0)
+    n2 = diag.wait_next(probe)['resets']
+    assert n2 == n1, f'with the paper gains back no more resets should happen: {n1} -> {n2}'
+    _alive(s)

@@ -1,0 +1,440 @@
+"""Bad messages on the 18 command topics and on the internal topics, against a running stack.
+
+Not-finite, huge and out-of-range joint commands, bursts of them, and malformed internal
+messages (foot targets, joint targets, body pose, twist, gait pattern) must be dropped and
+counted: the sim's ``dropped_commands`` in ``/diagnostics`` grows by exactly the number sent
+(for bursts, by no more than were sent), the other nodes log a throttled ``dropped ...`` warning
+with their running count. The robot stays up with finite state, and the good command stream
+goes on.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped, Twist
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, String
+
+from hexapod_ros import names
+from hexapod_ros.benchmark import DiagnosticsLog
+from hexapod_ros.core.robot_model import default_geometry
+from hexapod_ros.harness import Probe, Stack, init_ros, tilt_deg
+from hexapod_ros.nodes.qos import LATCHED, STREAM
+
+pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
+
+GEOMETRY = default_geometry()
+UPPER = GEOMETRY.upper.reshape(-1)
+LOWER = GEOMETRY.lower.reshape(-1)
+THROTTLE = 2.0  # [s] the nodes' warning throttle
+DROPPED = 'dropped_commands'
+
+
+class Rig:
+    """The stack, a probe with publishers on every topic under test, and what was sent."""
+
+    def __init__(self, stack: Stack, probe: Probe) -> None:
+        self.stack = stack
+        self.probe = probe
+        self.diag = DiagnosticsLog(probe)
+        self.commands = [probe.create_publisher(Float64, t, STREAM) for t in names.COMMAND_TOPICS]
+        self.pubs = {
+            'feet': probe.create_publisher(PoseArray, names.FOOT_TARGETS_TOPIC, STREAM),
+            'joints': probe.create_publisher(JointState, names.JOINT_TARGETS_TOPIC, STREAM),
+            'pose': probe.create_publisher(PoseStamped, names.BODY_POSE_TOPIC, LATCHED),
+            'pattern': probe.create_publisher(String, names.GAIT_PATTERN_TOPIC, LATCHED),
+            'cmd_vel': probe.create_publisher(Twist, names.CMD_VEL_TOPIC, STREAM),
+        }
+        self.sent = {names.IK_NODE: 0, names.JOINT_PUBLISHER_NODE: 0, names.GAIT_NODE: 0}
+        self.dropped = 0  # the sim's dropped_commands as last read
+        self.last_log = {n: -math.inf for n in self.sent}  # wall time a drop was last logged
+
+    def wait_matched(self) -> None:
+        # The probe itself subscribes to the command topics: the sim makes it two.
+        for pub in self.commands:
+            self.probe.wait_for(
+                lambda p=pub: p.get_subscription_count() >= 2,
+                30.0,
+                f'the sim subscribing {pub.topic_name}',
+            )
+        for key, pub in self.pubs.items():
+            self.probe.wait_for(
+                lambda p=pub: p.get_subscription_count() >= 1,
+                30.0,
+                f'a subscriber of {key} ({pub.topic_name})',
+            )
+
+    def dropped_now(self) -> int:
+        """The sim's dropped count once every message sent so far has been handled: the
+        value of a fresh diagnostics message that repeats in the next one."""
+        prev = int(self.diag.wait_next(self.probe)[DROPPED])
+        while True:
+            cur = int(self.diag.wait_next(self.probe)[DROPPED])
+            if cur == prev:
+                return cur
+            prev = cur
+
+    def newly_dropped(self, expected: int, timeout: float = 10.0) -> int:
+        """How many commands the sim dropped since the last call: waits until ``expected``
+        more are counted (or ``timeout``), then one more diagnostics message for any excess."""
+        target = self.dropped + expected
+        try:
+            self.diag.wait_until(
+                self.probe, lambda v: v[DROPPED] >= target, timeout, f'{DROPPED} >= {target}'
+            )
+        except TimeoutError:
+            pass  # the assertion on the count says what was missing
+        value = int(self.diag.wait_next(self.probe)[DROPPED])
+        if expected == 0:
+            value = int(self.diag.wait_next(self.probe)[DROPPED])
+        new, self.dropped = value - self.dropped, value
+        return new
+
+
+@pytest.fixture(scope='module')
+def rig(tmp_path_factory):
+    init_ros()
+    s = Stack(log_dir=tmp_path_factory.mktemp('logs'))
+    s.start()
+    probe = Probe(
+        topics=('odom', 'clock', 'joint_states', 'commands'), name='robust_messages_probe'
+    )
+    try:
+        probe.wait_ready()
+        r = Rig(s, probe)
+        r.wait_matched()
+        probe.wait_sim(2.0)  # the joint publisher's start-up ramp
+        r.dropped = r.dropped_now()
+        assert r.dropped == 0, f'the sim should have dropped nothing yet, dropped {r.dropped}'
+        yield r
+    finally:
+        probe.destroy_node()
+        s.stop()
+
+
+def check_up(r: Rig, since: float, what: str) -> None:
+    """The robot stood (base > 0.05 m, tilt < 30 deg) with finite state since sim time
+    ``since``, and every node is alive."""
+    r.probe.wait_sim(0.3)
+    samples = r.probe.odom_since(since)
+    assert samples, f'{what}: expected odometry since t={since:.2f}'
+    values = np.array([np.concatenate([x.xyz, x.rpy, x.twist]) for x in samples])
+    assert np.all(np.isfinite(values)), f'{what}: odometry must stay finite'
+    js = [j for j in r.probe.joint_states if j[0] >= since]
+    assert js, f'{what}: expected joint states since t={since:.2f}'
+    assert all(np.all(np.isfinite(np.concatenate(j[1:]))) for j in js), (
+        f'{what}: joint states must stay finite'
+    )
+    low = min(x.xyz[2] for x in samples)
+    tilt = max(tilt_deg(x) for x in samples)
+    assert low > 0.05, f'{what}: the base must stay above 0.05 m, went down to {low:.3f} m'
+    assert tilt < 30.0, f'{what}: tilt must stay under 30 deg, reached {tilt:.1f} deg'
+    dead = r.stack.dead()
+    assert not dead, f'{what}: nodes died: {dead}\n' + '\n'.join(
+        f'--- {n}\n{r.stack.log(n)[-3000:]}' for n in dead
+    )
+
+
+# --- the 18 command topics -------------------------------------------------------------------
+def _beyond_slack(slack: float) -> list[float]:
+    return (UPPER + slack + 0.1).tolist()
+
+
+@pytest.mark.parametrize('kind', ['nan', 'inf', '-inf', 'huge', '-huge', 'beyond_range'])
+def test_bad_command_is_dropped_and_counted(rig, kind):
+    r = rig
+    slack = float(r.probe.get_param(names.SIM_NODE, 'command_slack'))
+    values = {
+        'nan': [math.nan] * names.NUM_JOINTS,
+        'inf': [math.inf] * names.NUM_JOINTS,
+        '-inf': [-math.inf] * names.NUM_JOINTS,
+        'huge': [1e6] * names.NUM_JOINTS,
+        '-huge': [-1e308] * names.NUM_JOINTS,
+        'beyond_range': _beyond_slack(slack),
+    }[kind]
+    t0 = r.probe.wait_sim(0.0)
+    for pub, v in zip(r.commands, values, strict=True):
+        pub.publish(Float64(data=v))
+    new = r.newly_dropped(names.NUM_JOINTS)
+    assert new == names.NUM_JOINTS, (
+        f'{kind}: the sim should count exactly {names.NUM_JOINTS} dropped commands, counted {new}'
+    )
+    assert 'dropped command' in r.stack.log(names.SIM_NODE), (
+        'the sim should log a "dropped command" warning'
+    )
+    check_up(r, t0, f'after 18 {kind} commands')
+
+
+def test_command_within_the_slack_is_clipped_not_dropped(rig):
+    r = rig
+    slack = float(r.probe.get_param(names.SIM_NODE, 'command_slack'))
+    t0 = r.probe.wait_sim(0.0)
+    for pub, v in zip(r.commands, (UPPER + 0.5 * slack).tolist(), strict=True):
+        pub.publish(Float64(data=v))
+    new = r.newly_dropped(0)
+    assert new == 0, (
+        f'a command within command_slack ({slack:g} rad) of the range is clipped, not dropped; '
+        f'{new} were dropped'
+    )
+    check_up(r, t0, 'after commands within the slack')
+
+
+def test_burst_of_1000_bad_commands(rig):
+    r = rig
+    before = r.dropped
+    steps0 = r.diag.latest['control_steps']
+    t0 = r.probe.wait_sim(0.0)
+    kinds = (math.nan, math.inf, -math.inf, 1e6, -1e9)
+    n = 1000
+    start = time.monotonic()
+    for i in range(n):
+        r.commands[i % names.NUM_JOINTS].publish(Float64(data=kinds[i % len(kinds)]))
+    spent = time.monotonic() - start
+    after = r.dropped = r.dropped_now()
+    assert 0 < after - before <= n, (
+        f'a burst of {n} bad commands (in {spent * 1e3:.0f} ms) should be dropped and counted: '
+        f'between 1 and {n} (a depth-10 queue may lose some), counted {after - before}'
+    )
+    d = r.diag.latest
+    assert d['control_steps'] > steps0, 'the sim loop must keep stepping through the burst'
+    assert d['achieved_real_time_factor'] > 0.5, (
+        f'the sim should keep near real time, achieved {d["achieved_real_time_factor"]:.2f}'
+    )
+    check_up(r, t0, f'after a burst of {n} bad commands')
+
+
+def _last_good(values, i: int) -> float:
+    # The probe hears its own bad commands too: the joint publisher's are finite, in range.
+    return next(v for v in reversed(values) if LOWER[i] <= v <= UPPER[i])
+
+
+def test_burst_of_1000_good_commands(rig):
+    """The current commands, 1000 times as fast as possible: nothing dropped, nothing moves."""
+    r = rig
+    current = [_last_good(s.values, i) for i, s in enumerate(r.probe.commands)]
+    t0 = r.probe.wait_sim(0.0)
+    z0 = r.probe.latest_odom().xyz[2]
+    for i in range(1000):
+        r.commands[i % names.NUM_JOINTS].publish(Float64(data=current[i % names.NUM_JOINTS]))
+    new = r.newly_dropped(0)
+    assert new == 0, f'good commands must not be dropped, {new} were'
+    check_up(r, t0, 'after a burst of 1000 good commands')
+    z = [x.xyz[2] for x in r.probe.odom_since(t0)]
+    assert max(abs(np.array(z) - z0)) < 0.01, (
+        f'the base should hold its height within 1 cm, moved {max(abs(np.array(z) - z0)):.4f} m'
+    )
+
+
+# --- internal topics -------------------------------------------------------------------------
+def _feet(n: int = names.NUM_LEGS, value: float | None = None) -> PoseArray:
+    msg = PoseArray()
+    msg.header.frame_id = names.GROUND_FRAME
+    for k in range(n):
+        p = Pose()
+        p.position.x = value if value is not None else 0.2 * math.cos(k)
+        p.position.y = 0.2 * math.sin(k)
+        msg.poses.append(p)
+    return msg
+
+
+def _feet_nan() -> PoseArray:
+    msg = _feet()
+    msg.poses[2].position.z = math.nan
+    return msg
+
+
+def _joints(names_=names.JOINT_NAMES, values=None) -> JointState:
+    msg = JointState()
+    msg.name = list(names_)
+    msg.position = list(values) if values is not None else [0.0] * len(names_)
+    return msg
+
+
+def _pose(xyz=(0.0, 0.0, 0.12), quat=(0.0, 0.0, 0.0, 1.0)) -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.frame_id = names.GROUND_FRAME
+    p, o = msg.pose.position, msg.pose.orientation
+    p.x, p.y, p.z = xyz
+    o.x, o.y, o.z, o.w = quat
+    return msg
+
+
+def _twist(vx: float) -> Twist:
+    msg = Twist()
+    msg.linear.x = vx
+    return msg
+
+
+#: (case, publisher key, message factory, node that must drop it, text of its warning)
+INTERNAL = [
+    ('feet_nan', 'feet', _feet_nan, names.IK_NODE, 'dropped non-finite foot targets'),
+    (
+        'joints_nan',
+        'joints',
+        lambda: _joints(values=[math.nan] * names.NUM_JOINTS),
+        names.JOINT_PUBLISHER_NODE,
+        'dropped joint targets that are incomplete or not finite',
+    ),
+    (
+        'cmd_vel_nan',
+        'cmd_vel',
+        lambda: _twist(math.nan),
+        names.GAIT_NODE,
+        'dropped a non-finite twist',
+    ),
+    ('feet_5', 'feet', lambda: _feet(5), names.IK_NODE, 'dropped foot targets with 5 poses'),
+    (
+        'joints_missing_name',
+        'joints',
+        lambda: _joints(names.JOINT_NAMES[:-1]),
+        names.JOINT_PUBLISHER_NODE,
+        'dropped joint targets that are incomplete or not finite',
+    ),
+    (
+        'pattern_unknown',
+        'pattern',
+        lambda: String(data='gallop'),
+        names.GAIT_NODE,
+        "dropped unknown gait pattern 'gallop'",
+    ),
+    ('feet_0', 'feet', lambda: _feet(0), names.IK_NODE, 'dropped foot targets with 0 poses'),
+    (
+        'joints_length_mismatch',
+        'joints',
+        lambda: JointState(name=list(names.JOINT_NAMES), position=[0.0] * 17),
+        names.JOINT_PUBLISHER_NODE,
+        'dropped joint targets that are incomplete or not finite',
+    ),
+    (
+        'cmd_vel_inf',
+        'cmd_vel',
+        lambda: _twist(math.inf),
+        names.GAIT_NODE,
+        'dropped a non-finite twist',
+    ),
+    (
+        'pose_nan',
+        'pose',
+        lambda: _pose(xyz=(0.0, math.nan, 0.12)),
+        names.IK_NODE,
+        'dropped a body pose with non-finite values or a zero quaternion',
+    ),
+    (
+        'joints_inf',
+        'joints',
+        lambda: _joints(values=[math.inf] * names.NUM_JOINTS),
+        names.JOINT_PUBLISHER_NODE,
+        'dropped joint targets that are incomplete or not finite',
+    ),
+    (
+        'pattern_empty',
+        'pattern',
+        lambda: String(data=''),
+        names.GAIT_NODE,
+        "dropped unknown gait pattern ''",
+    ),
+    (
+        'pose_zero_quaternion',
+        'pose',
+        lambda: _pose(quat=(0.0, 0.0, 0.0, 0.0)),
+        names.IK_NODE,
+        'dropped a body pose with non-finite values or a zero quaternion',
+    ),
+    (
+        'feet_inf',
+        'feet',
+        lambda: _feet(value=math.inf),
+        names.IK_NODE,
+        'dropped non-finite foot targets',
+    ),
+    (
+        'pose_nan_quaternion',
+        'pose',
+        lambda: _pose(quat=(math.nan, 0.0, 0.0, 1.0)),
+        names.IK_NODE,
+        'dropped a body pose with non-finite values or a zero quaternion',
+    ),
+]
+COUNT = re.compile(r'\((\d+) (?:bad messages )?so far\)')
+
+
+@pytest.mark.parametrize(
+    ('case', 'key', 'make', 'node', 'text'), INTERNAL, ids=[c[0] for c in INTERNAL]
+)
+def test_bad_internal_message_is_dropped_logged_and_counted(rig, case, key, make, node, text):
+    r = rig
+    # Past the node's warning throttle, the first bad message is logged with the exact count.
+    wait = r.last_log[node] + THROTTLE + 0.2 - time.monotonic()
+    if wait > 0:
+        r.probe.spin_for(wait)
+    t0 = r.probe.wait_sim(0.0)
+    lines_before = r.stack.log(node).count(text)
+    r.pubs[key].publish(make())
+    r.sent[node] += 1
+    r.probe.wait_for(
+        lambda: r.stack.log(node).count(text) > lines_before, 10.0, f'/{node} to log {text!r}'
+    )
+    r.last_log[node] = time.monotonic()
+    line = [ln for ln in r.stack.log(node).splitlines() if text in ln][-1]
+    m = COUNT.search(line)
+    if m:
+        assert int(m.group(1)) == r.sent[node], (
+            f'/{node} should count {r.sent[node]} bad messages so far, logged: {line}'
+        )
+    check_up(r, t0, f'after {case}')
+
+
+def test_finite_but_unreachable_foot_targets_hold_the_last_angles(rig):
+    r = rig
+    t0 = r.probe.wait_sim(0.0)
+    text = 'holding last valid angles'
+    before = r.stack.log(names.IK_NODE).count(text)
+    r.pubs['feet'].publish(_feet(value=10.0))  # ten metres away: finite, out of reach
+    r.probe.wait_for(
+        lambda: r.stack.log(names.IK_NODE).count(text) > before, 10.0, f'/ik to log {text!r}'
+    )
+    check_up(r, t0, 'after unreachable foot targets')
+
+
+def test_huge_joint_targets_are_forwarded_and_dropped_by_the_sim(rig):
+    """The joint publisher forwards finite targets; the sim drops the 18 out-of-range ones."""
+    r = rig
+    t0 = r.probe.wait_sim(0.0)
+    r.pubs['joints'].publish(_joints(values=[1e6] * names.NUM_JOINTS))
+    new = r.newly_dropped(names.NUM_JOINTS)
+    assert new == names.NUM_JOINTS, (
+        f'the sim should drop the {names.NUM_JOINTS} forwarded huge commands, dropped {new}'
+    )
+    check_up(r, t0, 'after huge joint targets')
+
+
+def test_good_command_stream_resumes(rig):
+    r = rig
+    for st in r.probe.commands:
+        st.wall.clear()
+        st.values.clear()
+    received0 = r.diag.wait_next(r.probe)['commands_received']
+    t0 = r.probe.wait_sim(0.0)
+    r.probe.spin_for(2.0)
+    rates = [st.rate() for st in r.probe.commands]
+    assert min(rates) >= 50.0, (
+        f'every command topic should carry >= 50 Hz again, slowest {min(rates):.1f} Hz'
+    )
+    values = np.concatenate([np.asarray(st.values) for st in r.probe.commands])
+    assert np.all(np.isfinite(values)), 'the command stream must be finite'
+    assert np.all((values >= LOWER.min()) & (values <= UPPER.max())), (
+        'the command stream must lie within the joint ranges'
+    )
+    received = r.diag.wait_next(r.probe)['commands_received'] - received0
+    assert received >= 18 * 50, f'the sim should take >= 900 good commands in 2 s, took {received}'
+    t1 = r.probe.wait_sim(2.0)
+    check_up(r, t0, 'with the good command stream')
+    z = np.array([x.xyz[2] for x in r.probe.odom_since(t1 - 1.0)])
+    assert z.max() - z.min() < 0.005, (
+        f'standing, the base should be steady within 5 mm, varied {z.max() - z.min():.4f} m'
+    )
