@@ -18,7 +18,8 @@ import subprocess
 import sys
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -304,6 +305,12 @@ class Probe(Node):
         res = self._call(self._client(node, 'set_parameters', SetParameters), req, timeout)
         return res.results[0]
 
+    def set_or_raise(self, node: str, name: str, value) -> None:
+        """:meth:`set_param`, raising ValueError with the node's reason if it is refused."""
+        res = self.set_param(node, name, value)
+        if not res.successful:
+            raise ValueError(f'/{node} refused {name}={value!r}: {res.reason}')
+
     def get_param(self, node: str, name: str, timeout: float = 10.0):
         req = GetParameters.Request()
         req.names = [name]
@@ -337,6 +344,25 @@ def _rot(rpy: np.ndarray) -> np.ndarray:
     from hexapod_ros.core.geometry import rpy_to_matrix
 
     return np.asarray(rpy_to_matrix(*rpy))
+
+
+@contextmanager
+def running_stack(topics: Iterable[str] = ('odom', 'clock'), warmup: float = 2.0,
+                  **stack_kwargs) -> Iterator[tuple[Stack, Probe]]:
+    """Start a :class:`Stack` and a :class:`Probe`, wait until everything answers and
+    ``warmup`` seconds of sim time have passed, and stop both (by PID) afterwards."""
+    init_ros()
+    stack = Stack(**stack_kwargs)
+    stack.start()
+    probe = Probe(topics=topics)
+    try:
+        probe.wait_ready()
+        if warmup > 0:
+            probe.wait_sim(warmup)
+        yield stack, probe
+    finally:
+        probe.destroy_node()
+        stack.stop()
 
 
 def init_ros() -> None:

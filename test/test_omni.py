@@ -13,7 +13,7 @@ import pytest
 
 from hexapod_ros import names
 from hexapod_ros.core.gait import PATTERNS
-from hexapod_ros.harness import Probe, Stack, init_ros, tilt_deg
+from hexapod_ros.harness import Probe, running_stack, tilt_deg
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
 
@@ -23,22 +23,13 @@ MIN_DOWN = {'tripod': 3, 'ripple': 4, 'wave': 5}
 
 @pytest.fixture(scope='module')
 def stack(tmp_path_factory):
-    init_ros()
-    s = Stack(log_dir=tmp_path_factory.mktemp('logs'))
-    s.start()
-    probe = Probe(topics=('odom', 'clock', 'contacts'))
-    try:
-        probe.wait_ready()
-        probe.wait_sim(2.0)
-        yield s, probe
-    finally:
-        probe.destroy_node()
-        s.stop()
+    topics = ('odom', 'clock', 'contacts')
+    with running_stack(topics, log_dir=tmp_path_factory.mktemp('logs')) as sp:
+        yield sp
 
 
 def _set(probe: Probe, node: str, name: str, value) -> None:
-    res = probe.set_param(node, name, value)
-    assert res.successful, f'setting {node} {name}={value!r} should be accepted: {res.reason}'
+    probe.set_or_raise(node, name, value)
 
 
 def _stop(probe: Probe) -> None:

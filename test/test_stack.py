@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hexapod_ros import names
-from hexapod_ros.harness import ALL_NODES, Probe, Stack, init_ros, tilt_deg
+from hexapod_ros.harness import ALL_NODES, Probe, Stack, running_stack, tilt_deg
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
 
@@ -22,22 +22,13 @@ CYCLE_TIME = 1.0  # /gait default [s]
 
 @pytest.fixture(scope='module')
 def stack(tmp_path_factory):
-    init_ros()
-    s = Stack(log_dir=tmp_path_factory.mktemp('logs'))
-    s.start()
-    probe = Probe(topics=('odom', 'clock', 'joint_states', 'commands', 'contacts'))
-    try:
-        probe.wait_ready()
-        probe.wait_sim(2.0)  # the joint publisher's ramp and settling
-        yield s, probe
-    finally:
-        probe.destroy_node()
-        s.stop()
+    topics = ('odom', 'clock', 'joint_states', 'commands', 'contacts')
+    with running_stack(topics, log_dir=tmp_path_factory.mktemp('logs')) as sp:
+        yield sp
 
 
 def _set(probe: Probe, node: str, name: str, value) -> None:
-    res = probe.set_param(node, name, value)
-    assert res.successful, f'setting {node} {name}={value!r} should be accepted: {res.reason}'
+    probe.set_or_raise(node, name, value)
 
 
 def _all_alive(s: Stack) -> None:

@@ -8,7 +8,7 @@ import pytest
 
 from hexapod_ros import names
 from hexapod_ros.core.kinematics import DEFAULT_BODY_HEIGHT
-from hexapod_ros.harness import Probe, Stack, init_ros, tilt_deg
+from hexapod_ros.harness import Probe, running_stack, tilt_deg
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
 
@@ -17,18 +17,10 @@ SIT_HEIGHT = 0.045  # /teleop sit_height default [m]
 
 @pytest.fixture(scope='module')
 def stack(tmp_path_factory):
-    init_ros()
-    s = Stack(overrides={names.SIM_NODE: {'start_pose': 'lying'},
-                         names.TELEOP_NODE: {'stand': False}},
-              log_dir=tmp_path_factory.mktemp('logs'))
-    s.start()
-    probe = Probe(topics=('odom', 'clock', 'contacts'))
-    try:
-        probe.wait_ready()
-        yield s, probe
-    finally:
-        probe.destroy_node()
-        s.stop()
+    overrides = {names.SIM_NODE: {'start_pose': 'lying'}, names.TELEOP_NODE: {'stand': False}}
+    with running_stack(topics=('odom', 'clock', 'contacts'), warmup=0.0, overrides=overrides,
+                       log_dir=tmp_path_factory.mktemp('logs')) as sp:
+        yield sp
 
 
 def _height(probe: Probe, seconds: float) -> np.ndarray:
@@ -38,8 +30,7 @@ def _height(probe: Probe, seconds: float) -> np.ndarray:
 
 
 def _set(probe: Probe, name: str, value) -> None:
-    res = probe.set_param(names.TELEOP_NODE, name, value)
-    assert res.successful, f'{name}={value!r} should be accepted: {res.reason}'
+    probe.set_or_raise(names.TELEOP_NODE, name, value)
 
 
 def test_starts_lying_then_sits(stack):
