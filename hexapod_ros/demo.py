@@ -3,6 +3,7 @@
 ::
 
     hexapod_demo [--out DIR] [--gains paper|stiff|both] [--quick] [--no-video]
+                 [--real-time-factor F] [--save-recording] [--from-recording]
 
 Starts the five nodes (:class:`~hexapod_ros.harness.Stack`, DDS kept on this machine) and, as a
 user with ``ros2 param set`` would, sets ``/teleop`` parameters through the parameter service:
@@ -12,16 +13,21 @@ settled, measured over its last second); walk forward; stop; walk backward; stop
 posture while walking (``shift_left``, then ``roll_right``, then back to ``default``); stop.
 
 Everything reported is measured from the simulation (``/hexapod/odom``, ``/joint_states``,
-``/hexapod/foot_contacts``) and from the 18 command topics for the tracking error, never from
-the commands given to the gait or IK: see :mod:`hexapod_ros.report` for the definitions. The
-figures go to the terminal and to ``DIR/report.md`` and ``DIR/report.json``; plots
-(``foot_path.png``, ``joint_tracking.png``, ``attitude.png``, ``walk_path.png``) and a short
-GIF (``walk.gif`` and one frame ``frame.png``, rendered offscreen with ``MUJOCO_GL=egl``) go to
-``DIR``.
+``/hexapod/foot_contacts``) and, for the tracking error, the 18 command topics; never from what
+was commanded to the gait or the IK (see :mod:`hexapod_ros.report` for the definitions). The
+figures go to the terminal and to ``DIR/report.md`` and ``DIR/report.json``. Plots per gain set
+(``foot_path.png``, ``joint_tracking.png``, ``attitude.png``, ``walk_path.png``) and a GIF
+replayed offscreen with ``MUJOCO_GL=egl`` (``walk.gif``, ~10 fps, and a larger ``frame.png``)
+go to ``DIR`` (``DIR/<gains>/`` with ``--gains both``, which also puts ``foot_path.png`` and
+``attitude.png`` comparing the gain sets in ``DIR``).
 
-``--gains both`` runs everything twice, with the paper's PID gains (kp 50, ki 0.01, kd 1) and
-with ``config/stiff_gains.yaml``, and reports the two side by side. ``--quick`` is a shortened
-run (two presets, short walks) for tests.
+``--gains both`` runs everything twice, with the paper's PID gains (kp 50, ki 0.01, kd 1, from
+``config/hexapod.yaml``) and with ``config/stiff_gains.yaml`` on top, and reports the two side
+by side. ``--quick`` is a shortened run (two presets, short walks) for tests.
+``--real-time-factor`` sets the sim's pacing: below 1 the four control nodes, which run on sim
+time, get slack on a busy machine. ``--save-recording`` keeps the measurements
+(``DIR/recording_<gains>.npz`` / ``.json``); ``--from-recording`` analyses them again without
+starting anything. The exit status is 1 if the robot fell.
 """
 
 from __future__ import annotations
@@ -213,8 +219,8 @@ def _make_probe():
         def __init__(self) -> None:
             super().__init__(topics=(), name='hexapod_demo_probe')
             self.odom_raw: list[bytes] = []
-            self.js_raw: list[tuple[bytes, int]] = []
-            self.cmd_raw: list[list[tuple[bytes, int]]] = [[] for _ in names.COMMAND_TOPICS]
+            self.js_raw: list[tuple[bytes, int, int]] = []
+            self.cmd_raw: list[list[tuple[bytes, int, int]]] = [[] for _ in names.COMMAND_TOPICS]
             self.contacts_raw: list[tuple[bytes, int]] = []
             self.pose_cmd_wall: list[int] = []
             self.max_twist: tuple[float, float, float] | None = None
@@ -229,7 +235,9 @@ def _make_probe():
                 self.create_subscription(
                     Float64,
                     topic,
-                    lambda m, info, i=i: self.cmd_raw[i].append((m, info['source_timestamp'])),
+                    lambda m, info, i=i: self.cmd_raw[i].append(
+                        (m, info['source_timestamp'], info['publication_sequence_number'])
+                    ),
                     depth,
                     raw=True,
                 )
@@ -260,7 +268,9 @@ def _make_probe():
             self._advance(_stamp_of(data))
 
         def _on_js_raw(self, data: bytes, info) -> None:
-            self.js_raw.append((data, info['source_timestamp']))
+            self.js_raw.append(
+                (data, info['source_timestamp'], info['publication_sequence_number'])
+            )
             self._advance(_stamp_of(data))
 
     return DemoProbe()
@@ -283,6 +293,8 @@ class Recording:
     contacts: np.ndarray  # (K, 6) [N]
     wall_ref: np.ndarray  # (M,) wall time [ns] at which the sim sent each joint state ...
     sim_ref: np.ndarray  # (M,) ... and its sim stamp [s]: the wall -> sim time map
+    #: share of the messages the publishers sent that this observer did not receive
+    observer_missed: dict | None = None
 
     def sim_time_of(self, wall_ns: ArrayLike) -> np.ndarray:
         """Sim time [s] at wall-clock times [ns] (``time.time_ns()`` / DDS timestamps)."""
@@ -310,9 +322,9 @@ class Recording:
         o = np.array(rows, float).reshape(-1, 8)
         o[:, 0] = rep.repair_whole_second_stamps(o[:, 0])
         o = o[np.argsort(o[:, 0], kind='stable')]
-        js = [deserialize_message(d, JointState) for d, _ in probe.js_raw]
-        t_js = rep.repair_whole_second_stamps(np.array([_stamp_of(d) for d, _ in probe.js_raw]))
-        wall = np.array([w for _, w in probe.js_raw], np.int64)
+        js = [deserialize_message(d, JointState) for d, _, _ in probe.js_raw]
+        t_js = rep.repair_whole_second_stamps(np.array([_stamp_of(d) for d, _, _ in probe.js_raw]))
+        wall = np.array([w for _, w, _ in probe.js_raw], np.int64)
         q = np.array([m.position for m in js], float).reshape(-1, names.NUM_JOINTS)
         eff = np.array([m.effort for m in js], float).reshape(-1, names.NUM_JOINTS)
         order = np.argsort(t_js, kind='stable')
@@ -322,8 +334,8 @@ class Recording:
         idx = np.where(np.abs(t_js[prev] - o[:, 0]) < np.abs(t_js[idx] - o[:, 0]), prev, idx)
         cmd = []
         for stream in probe.cmd_raw:
-            t = rep.wall_to_sim(np.array([w for _, w in stream], np.int64), wall, t_js)
-            v = np.array([deserialize_message(d, Float64).data for d, _ in stream], float)
+            t = rep.wall_to_sim(np.array([w for _, w, _ in stream], np.int64), wall, t_js)
+            v = np.array([deserialize_message(d, Float64).data for d, _, _ in stream], float)
             order = np.argsort(t, kind='stable')
             cmd.append((t[order], v[order]))
         c = probe.contacts_raw
@@ -343,6 +355,17 @@ class Recording:
             ).reshape(-1, names.NUM_LEGS),
             wall_ref=wall,
             sim_ref=t_js,
+            observer_missed={
+                'joint_states': rep.missed_fraction([s for _, _, s in probe.js_raw]),
+                'commands': float(
+                    np.mean(
+                        [
+                            rep.missed_fraction([s for _, _, s in stream])
+                            for stream in probe.cmd_raw
+                        ]
+                    )
+                ),
+            },
         )
 
 
@@ -511,11 +534,13 @@ def _posture_result(ph: Phase, pose: np.ndarray, mask: np.ndarray) -> dict:
     mean, std = _pose_stats(pose)
     cmd = [ph.command[k] for k in POSE_KEYS]
     err = [a - b for a, b in zip(mean, cmd, strict=True)]
+    p95 = np.percentile(np.abs(pose - np.array(cmd)), 95, axis=0).tolist()
     return {
         'command': dict(zip(POSE_KEYS, cmd, strict=True)),
         'measured': dict(zip(POSE_KEYS, mean, strict=True)),
         'error': dict(zip(POSE_KEYS, err, strict=True)),
         'std': dict(zip(POSE_KEYS, std, strict=True)),
+        'p95_abs_error': dict(zip(POSE_KEYS, p95, strict=True)),
         'samples': int(mask.sum()),
     }
 
@@ -741,6 +766,8 @@ def posture_rows(runs: dict[str, dict], section: str) -> tuple[list[str], list[l
     headers = ['phase', 'command x, y, z [mm]; roll, pitch [deg]']
     for g in gains:
         headers += [f'{g}: error x / y / z [mm]', f'{g}: error roll / pitch / yaw [deg]']
+        if section == 'walking':
+            headers.append(f'{g}: sway roll / pitch, 95th pct [deg]')
     rows = []
     first = runs[gains[0]][section]
     for i, r in enumerate(first):
@@ -757,6 +784,9 @@ def posture_rows(runs: dict[str, dict], section: str) -> tuple[list[str], list[l
                 f'{_mm(e["x"])} / {_mm(e["y"])} / {_mm(e["z"])}',
                 f'{_deg(e["roll"])} / {_deg(e["pitch"])} / {yaw}',
             ]
+            if section == 'walking':
+                p = runs[g][section][i]['p95_abs_error']
+                row.append(f'{p["roll"]:.2f} / {p["pitch"]:.2f}')
         rows.append(row)
     return headers, rows
 
@@ -872,35 +902,78 @@ def render_tables(runs: dict[str, dict], table) -> str:
 
 
 # --------------------------------------------------------------------------- plots
-def make_plots(
-    out: Path, phases: list[Phase], rec: Recording, settings: dict, kin: Kinematics, gains: str
-) -> dict[str, str]:
-    der = derive(rec, kin)
-    cycle = float(settings['cycle_time'])
-    files = {}
-    tag = f'kp {settings["kp"]:g}, ki {settings["ki"]:g}, kd {settings["kd"]:g}'
-    # Foot path: PLOT_LEG over the last whole cycle of the forward walk.
-    walk = next(p for p in phases if p.name == 'walk forward')
-    t1 = walk.t1
-    runs = []
-    for k, lab in ((0, 'measured, last cycle'), (1, 'measured, cycle before')):
+def foot_path_cycles(
+    phases: list[Phase], rec: Recording, der: Derived, cycle: float, n: int = 2
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Leg PLOT_LEG's path over the last ``n`` whole cycles of the forward walk, latest first:
+    (x relative to the body along the heading [m], sole height above the floor [m])."""
+    t1 = next(p for p in phases if p.name == 'walk forward').t1
+    out = []
+    for k in range(n):
         m = rep.window_mask(rec.t_odom, t1 - (k + 1) * cycle, t1 - k * cycle)
         heading = rep.heading_matching_yaw(rec.rot[m], np.zeros(m.sum()))
         rel = der.feet_w[m][:, PLOT_LEG] - rec.xyz[m]
         x = np.cos(heading) * rel[:, 0] + np.sin(heading) * rel[:, 1]
-        runs.append((lab, x, der.feet_w[m][:, PLOT_LEG, 2]))
+        out.append((x, der.feet_w[m][:, PLOT_LEG, 2]))
+    return out
+
+
+def attitude_series(
+    phases: list[Phase], rec: Recording
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """From the first phase on: time [s], commanded and measured (roll, pitch, yaw) [deg];
+    the command steps when /teleop published it, the measurement is in the ground frame with
+    the commanded yaw (:func:`hexapod_ros.report.heading_matching_yaw`)."""
+    t_all = rec.t_odom
+    cmd = np.zeros((len(t_all), 3))
+    for ph in phases:
+        t_on = ph.t_posture if math.isfinite(ph.t_posture) else ph.t0
+        cmd[t_all >= t_on] = [ph.command['roll'], ph.command['pitch'], ph.command['yaw']]
+    heading = rep.heading_matching_yaw(rec.rot, np.radians(cmd[:, 2]))
+    rpy = np.degrees(rep.attitude_in_frame(rec.rot, heading))
+    start = t_all >= phases[0].t0
+    return t_all[start], cmd[start], rpy[start]
+
+
+def _tag(settings: dict) -> str:
+    return f'kp {settings["kp"]:g}, ki {settings["ki"]:g}, kd {settings["kd"]:g}'
+
+
+def _foot_path_plot(path: Path, settings: dict, kin: Kinematics, runs, title: str) -> str:
     neutral = kin.neutral_feet(float(settings['stance_radius']))
-    L, H = float(settings['step_length']), float(settings['step_height'])
-    files['foot_path'] = rep.plot_foot_path(
-        str(out / 'foot_path.png'),
+    length, height = float(settings['step_length']), float(settings['step_height'])
+    return rep.plot_foot_path(
+        str(path),
         runs,
-        L,
-        H,
-        float(neutral[PLOT_LEG, 0]) - L / 2,
+        length,
+        height,
+        float(neutral[PLOT_LEG, 0]) - length / 2,
         cycloid_keyframes(int(settings['smooth_factor'])),
-        title=f'Leg {PLOT_LEG} ({names.LEG_NAMES[PLOT_LEG]}) foot path, walking forward ({tag})',
+        title=title,
+    )
+
+
+def make_plots(
+    out: Path, phases: list[Phase], rec: Recording, settings: dict, kin: Kinematics
+) -> dict[str, str]:
+    """foot_path.png, joint_tracking.png, attitude.png and walk_path.png of one run in ``out``."""
+    der = derive(rec, kin)
+    cycle = float(settings['cycle_time'])
+    files = {}
+    tag = _tag(settings)
+    leg = f'Leg {PLOT_LEG} ({names.LEG_NAMES[PLOT_LEG]})'
+    cycles = foot_path_cycles(phases, rec, der, cycle)
+    runs = [
+        (lab, x, z)
+        for lab, (x, z) in zip(
+            ('measured, last cycle', 'measured, cycle before'), cycles, strict=True
+        )
+    ]
+    files['foot_path'] = _foot_path_plot(
+        out / 'foot_path.png', settings, kin, runs, f'{leg} foot path, walking forward ({tag})'
     )
     # Joint tracking: PLOT_LEG over three cycles of the forward walk.
+    t1 = next(p for p in phases if p.name == 'walk forward').t1
     m = rep.window_mask(rec.t_js, t1 - 3 * cycle, t1)
     idx = [3 * PLOT_LEG + j for j in range(3)]
     t = rec.t_js[m]
@@ -911,28 +984,58 @@ def make_plots(
         q_cmd,
         rec.q[m][:, idx],
         [f'{names.joint_name(PLOT_LEG, j + 1)} {names.SEGMENTS[j]}' for j in range(3)],
-        title=f'Leg {PLOT_LEG}: command topics vs /joint_states, walking forward ({tag})',
+        title=f'{leg}: command topics vs /joint_states, walking forward ({tag})',
     )
-    # Attitude over the whole run.
-    t_all = rec.t_odom
-    cmd = np.zeros((len(t_all), 3))
-    for ph in phases:  # the command steps when /teleop published it
-        t_on = ph.t_posture if math.isfinite(ph.t_posture) else ph.t0
-        cmd[t_all >= t_on] = [ph.command['roll'], ph.command['pitch'], ph.command['yaw']]
-    start = t_all >= phases[0].t0
-    heading = rep.heading_matching_yaw(rec.rot, np.radians(cmd[:, 2]))
-    rpy = np.degrees(rep.attitude_in_frame(rec.rot, heading))
+    t, cmd, rpy = attitude_series(phases, rec)
     files['attitude'] = rep.plot_attitude(
         str(out / 'attitude.png'),
-        t_all[start],
-        rpy[start],
-        cmd[start],
+        t,
+        cmd,
+        [('measured (odom)', t, rpy)],
         spans=[(p.t0, p.t1, p.name) for p in phases],
         walking=[(p.t0, p.t1) for p in phases if p.kind == 'walk'],
         title=f'Body roll and pitch vs command through the posture sequence ({tag})',
     )
-    # Top view of the path (xy).
     files['walk_path'] = _plot_path(out / 'walk_path.png', phases, rec, tag)
+    return files
+
+
+def make_comparison_plots(
+    out: Path, runs: dict[str, tuple[list[Phase], Recording, dict]], kin: Kinematics
+) -> dict[str, str]:
+    """foot_path.png and attitude.png in ``out`` with every gain set on the same axes (time
+    from the start of each run's first phase)."""
+    first = next(iter(runs.values()))
+    paths = []
+    series = []
+    for g, (phases, rec, settings) in runs.items():
+        der = derive(rec, kin)
+        x, z = foot_path_cycles(phases, rec, der, float(settings['cycle_time']), n=1)[0]
+        paths.append((f'{g} gains ({_tag(settings)}), last cycle', x, z))
+        t, _, rpy = attitude_series(phases, rec)
+        series.append((f'{g} gains ({_tag(settings)})', t - phases[0].t0, rpy))
+    files = {
+        'foot_path': _foot_path_plot(
+            out / 'foot_path.png',
+            first[2],
+            kin,
+            paths,
+            f'Leg {PLOT_LEG} ({names.LEG_NAMES[PLOT_LEG]}) foot path, walking forward',
+        )
+    }
+    phases, rec, _ = first
+    t, cmd, _ = attitude_series(phases, rec)
+    t0 = phases[0].t0
+    files['attitude'] = rep.plot_attitude(
+        str(out / 'attitude.png'),
+        t - t0,
+        cmd,
+        series,
+        spans=[(p.t0 - t0, p.t1 - t0, p.name) for p in phases],
+        walking=[(p.t0 - t0, p.t1 - t0) for p in phases if p.kind == 'walk'],
+        title='Body roll and pitch vs command through the posture sequence',
+        xlabel='time from the first phase [s]',
+    )
     return files
 
 
@@ -1124,7 +1227,7 @@ def write_report(out: Path, runs: dict[str, dict], argv: Sequence[str]) -> str:
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(
         prog=PROG,
-        description=__doc__.split('\n\n')[0],
+        description="Run the paper's experiments headless in MuJoCo; measure and show them.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument('--out', default='demo_out', help='output folder (default ./demo_out)')
@@ -1168,11 +1271,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     kin = Kinematics(default_geometry())
     runs: dict[str, dict] = {}
     files: dict[str, dict] = {}
+    recordings: dict[str, tuple[list[Phase], Recording, dict]] = {}
     import rclpy
 
     try:
         for g in gains:
             if args.from_recording:
+                if not (out / f'recording_{g}.npz').is_file():
+                    say(f'no recording_{g}.npz in {out}: run with --save-recording first')
+                    return 2
                 phases, rec, settings = load_recording(out, g)
                 say(f'[{g}] re-analysing {out / f"recording_{g}.npz"}')
             else:
@@ -1183,13 +1290,18 @@ def main(argv: Sequence[str] | None = None) -> int:
                     save_recording(out, g, phases, rec, settings)
             say(f'[{g}] analysing {len(rec.t_odom)} odom and {len(rec.t_js)} joint-state samples')
             runs[g] = analyse(phases, rec, settings, kin)
+            if rec.observer_missed is not None:
+                settings['observer_missed'] = rec.observer_missed
             runs[g]['phases'] = [asdict(p) for p in phases]
             sub = out / g if len(gains) > 1 else out
             sub.mkdir(parents=True, exist_ok=True)
-            files[g] = make_plots(sub, phases, rec, settings, kin, g)
+            files[g] = make_plots(sub, phases, rec, settings, kin)
             if not args.no_video:
                 files[g].update(make_video(sub, phases, rec))
             runs[g]['files'] = files[g]
+            recordings[g] = (phases, rec, settings)
+        if len(recordings) > 1:
+            files['comparison'] = make_comparison_plots(out, recordings, kin)
     except KeyboardInterrupt:
         say('interrupted')
         return 130

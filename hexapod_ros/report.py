@@ -54,6 +54,7 @@ __all__ = [
     'heading_matching_yaw',
     'hold_resample',
     'markdown_table',
+    'missed_fraction',
     'nominal_speed',
     'plot_attitude',
     'plot_foot_path',
@@ -173,6 +174,16 @@ def wall_to_sim(wall_ns: ArrayLike, wall_ref: ArrayLike, sim_ref: ArrayLike) -> 
         lo = hi = 1.0
     out = np.where(qf < wf[0], s[0] + (qf - wf[0]) * lo, out)
     return np.where(qf > wf[-1], s[-1] + (qf - wf[-1]) * hi, out)
+
+
+def missed_fraction(sequence_numbers: Sequence[int]) -> float:
+    """Share of a publisher's messages that a subscriber did not receive, from the DDS
+    publication sequence numbers it did receive (consecutive integers when none is lost)."""
+    seq = np.unique(np.asarray(sequence_numbers, np.int64))
+    if seq.size < 2:
+        return 0.0
+    sent = int(seq[-1] - seq[0] + 1)
+    return float(1.0 - seq.size / sent)
 
 
 def window_mask(t: ArrayLike, t0: float, t1: float) -> np.ndarray:
@@ -647,16 +658,18 @@ def plot_joint_tracking(
 
 def plot_attitude(
     path: str,
-    t: np.ndarray,
-    rpy_meas_deg: np.ndarray,
+    t_cmd: np.ndarray,
     rpy_cmd_deg: np.ndarray,
+    series: Sequence[tuple[str, np.ndarray, np.ndarray]],
     spans: Sequence[tuple[float, float, str]] = (),
     walking: Sequence[tuple[float, float]] = (),
     title: str = '',
+    xlabel: str = 'sim time [s]',
 ) -> str:
     """Measured body roll and pitch against their command over time.
 
-    :param t: (N,) time [s]; :param rpy_meas_deg, rpy_cmd_deg: (N, >= 2) [deg].
+    :param t_cmd: (N,) time [s]; :param rpy_cmd_deg: (N, >= 2) commanded roll, pitch [deg].
+    :param series: (label, t (M,), rpy (M, >= 2) [deg]) per measured data set.
     :param spans: (t0, t1, label) of the phases, labelled at the top.
     :param walking: (t0, t1) spans in which the robot walked (shaded).
     """
@@ -665,8 +678,9 @@ def plot_attitude(
     for k, (ax, name) in enumerate(zip(axes, ('roll', 'pitch'), strict=False)):
         for a, b in walking:
             ax.axvspan(a, b, color='tab:green', alpha=0.08, lw=0)
-        ax.plot(t, rpy_cmd_deg[:, k], 'k--', lw=1.2, label='commanded')
-        ax.plot(t, rpy_meas_deg[:, k], lw=1.2, label='measured (odom)')
+        ax.plot(t_cmd, rpy_cmd_deg[:, k], 'k--', lw=1.2, label='commanded')
+        for label, t, rpy in series:
+            ax.plot(t, rpy[:, k], lw=1.1, label=label)
         ax.set_ylabel(f'{name} [deg]')
         ax.grid(alpha=0.3)
     for a, b, label in spans:
@@ -681,7 +695,7 @@ def plot_attitude(
             va='bottom',
         )
     axes[0].legend(fontsize=7, loc='lower left')
-    axes[-1].set_xlabel('sim time [s]  (shaded: walking)')
+    axes[-1].set_xlabel(f'{xlabel}  (shaded: walking)')
     if title:
         fig.suptitle(title, fontsize=9, y=0.995)
     fig.tight_layout()

@@ -109,3 +109,44 @@ def test_stops_with_all_feet_down(demo):
     _, run, _ = demo
     stop = run['stops'][-1]
     assert stop['feet_down'] == 6, f'all six feet should be down after stopping: {stop}'
+
+
+def test_render_replay(tmp_path):
+    """The offscreen replay: a GIF of the frames given and one larger PNG frame."""
+    import numpy as np
+    from PIL import Image
+
+    from hexapod_ros import render
+    from hexapod_ros.core.kinematics import DEFAULT_BODY_HEIGHT, Kinematics
+    from hexapod_ros.core.robot_model import default_geometry
+
+    ok, why = render.egl_available()
+    if not ok:
+        pytest.skip(f'no offscreen rendering here: {why}')
+    kin = Kinematics(default_geometry())
+    stand = kin.solve(kin.neutral_feet(), np.array([0, 0, DEFAULT_BODY_HEIGHT]), np.zeros(3))
+    n = 3
+    xyz = np.array([[0.02 * i, 0.0, DEFAULT_BODY_HEIGHT] for i in range(n)])
+    quat = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+    q = np.tile(stand.angles.reshape(-1), (n, 1))
+    gif = render.render_replay(
+        tmp_path / 'r.gif',
+        xyz,
+        quat,
+        q,
+        fps=10,
+        width=160,
+        height=120,
+        frame_path=tmp_path / 'f.png',
+        frame_index=1,
+        frame_size=(200, 150),
+    )
+    with Image.open(gif) as im:
+        assert im.n_frames == n, f'expected {n} GIF frames, got {im.n_frames}'
+        assert im.size == (160, 120), f'expected 160 x 120 px, got {im.size}'
+        assert im.info.get('duration') == 100, f'10 fps is 100 ms a frame: {im.info}'
+    frame = np.asarray(Image.open(tmp_path / 'f.png').convert('RGB'), float)
+    assert frame.shape == (150, 200, 3), f'frame should be 200 x 150 px, got {frame.shape}'
+    centre = frame[50:100, 70:130].mean(axis=(0, 1))
+    sky = frame[:10].mean(axis=(0, 1))
+    assert np.abs(centre - sky).max() > 20, 'the robot should be in the middle of the frame'

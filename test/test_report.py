@@ -329,8 +329,8 @@ def test_plots(tmp_path):
     p3 = rep.plot_attitude(
         str(tmp_path / 'a.png'),
         t,
-        np.degrees(q),
         np.zeros_like(q),
+        [('one', t, np.degrees(q)), ('two', t[::2], np.degrees(q[::2]))],
         spans=[(0, 1, 'stand')],
         walking=[(1, 2)],
     )
@@ -360,3 +360,12 @@ def test_stance_displacements():
     xy_left = np.stack([np.zeros(n), x], axis=1)
     side = rep.stance_displacements(down, xy_left, np.full(n, np.pi / 2))
     assert np.allclose(side, [0.005, -0.002]), f'along a heading of 90 deg: {side}'
+
+
+@pytest.mark.parametrize(
+    ('seq', 'expected'),
+    [([1, 2, 3, 4], 0.0), ([5, 6, 8, 9], 0.2), ([3, 1, 2, 10], 0.6), ([7], 0.0)],
+)
+def test_missed_fraction(seq, expected):
+    got = rep.missed_fraction(seq)
+    assert got == pytest.approx(expected), f'{seq}: expected {expected} missed, got {got}'
