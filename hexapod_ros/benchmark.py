@@ -340,8 +340,6 @@ def stack_at_real_time(cpu_window: float, latency_trials: int) -> StackFigures:
 # --------------------------------------------------------------------------- main
 def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
     """Run every measurement; returns the table's rows."""
-    import mujoco
-
     rows: list[Row] = []
     repeats = 500 if quick else 3000
     log('benchmark: IK ...')
@@ -443,26 +441,45 @@ def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
             f'median of {len(lat)} (min {min(lat):.1f}, max {max(lat):.1f})',
         )
     )
-    log(
-        f'machine: {os.cpu_count()} CPUs, {platform.processor() or platform.machine()}, '
-        f'Python {platform.python_version()}, MuJoCo {mujoco.__version__}'
-    )
     return rows
+
+
+def machine() -> str:
+    """CPUs, Python and MuJoCo versions, and the load average (other processes matter)."""
+    import mujoco
+
+    load = ', '.join(f'{x:.1f}' for x in os.getloadavg())
+    return (
+        f'{os.cpu_count()} CPUs ({platform.machine()}), Python {platform.python_version()}, '
+        f'MuJoCo {mujoco.__version__}, load average {load}'
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='hexapod_benchmark', description=__doc__.splitlines()[0])
     parser.add_argument(
-        '--quick', action='store_true', help='shorter measurements (about 1 minute instead of 2)'
+        '--quick', action='store_true', help='shorter measurements (about 25 s instead of 40 s)'
     )
     parser.add_argument('--json', metavar='FILE', help='also write the table as JSON')
     args = parser.parse_args(argv)
     log = lambda text: print(text, file=sys.stderr, flush=True)  # noqa: E731
+    before = machine()
     rows = run(quick=args.quick, log=log)
+    after = machine()
     print(format_table(rows))
+    print(f'\nmachine at the start: {before}\nmachine at the end:   {after}')
     if args.json:
         with open(args.json, 'w') as f:
-            json.dump({'quick': args.quick, 'rows': [asdict(r) for r in rows]}, f, indent=2)
+            json.dump(
+                {
+                    'quick': args.quick,
+                    'machine_start': before,
+                    'machine_end': after,
+                    'rows': [asdict(r) for r in rows],
+                },
+                f,
+                indent=2,
+            )
     return 0
 
 

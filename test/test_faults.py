@@ -124,7 +124,9 @@ def rig(tmp_path_factory):
     init_ros()
     s = Stack(log_dir=tmp_path_factory.mktemp('logs'))
     s.start()
-    probe = Probe(topics=('odom', 'clock', 'commands'), name='faults_probe')
+    # The command stream is judged by what the sim counts (commands_received in /diagnostics),
+    # not by recording the 18 topics here: that would load the probe with 1800 messages/s.
+    probe = Probe(topics=('odom', 'clock'), name='faults_probe')
     diag = DiagnosticsLog(probe)
     try:
         probe.wait_ready()
@@ -152,14 +154,6 @@ def _forward(a, b) -> float:
     """Distance from odom sample ``a`` to ``b`` along ``a``'s heading [m]."""
     d = b.xyz[:2] - a.xyz[:2]
     return float(d[0] * math.cos(a.yaw_world) + d[1] * math.sin(a.yaw_world))
-
-
-def _last_command_wall(probe: Probe) -> float:
-    return max((s.wall[-1] for s in probe.commands if s.wall), default=-math.inf)
-
-
-def _commands_since(probe: Probe, wall: float) -> int:
-    return sum(sum(1 for t in s.wall if t > wall) for s in probe.commands)
 
 
 def _alive(s: Stack) -> None:
@@ -191,10 +185,9 @@ def test_killed_node_while_walking_the_sim_holds_and_walking_resumes(rig, node):
         probe.wait_sim(HOLD)
         held = probe.odom_since(t_kill)
         _upright(held, f'{node} killed')
-        late = _commands_since(probe, killed_wall + 0.5)
-        assert late == 0, f'with {node} dead the command stream should stop, {late} commands came'
-        assert diag.wait_next(probe)['commands_received'] == received, (
-            'the sim should receive no commands while the chain is broken'
+        late = diag.wait_next(probe)['commands_received'] - received
+        assert late == 0, (
+            f'with {node} dead the command stream should stop; the sim received {late:.0f}'
         )
         z = np.array([x.xyz[2] for x in held])
         assert np.abs(z - z_kill).max() < 0.01, (
@@ -205,10 +198,11 @@ def test_killed_node_while_walking_the_sim_holds_and_walking_resumes(rig, node):
         assert drift < 0.05, f'{node} killed: the robot should stand still, it moved {drift:.3f} m'
     finally:
         s.start(node)  # also after a failure: the next tests need the whole chain
-    probe.wait_for(
-        lambda: _last_command_wall(probe) > killed_wall + 0.5,
+    diag.wait_until(
+        probe,
+        lambda v: v['commands_received'] > received,
         60.0,
-        f'the command stream to resume after restarting {node}',
+        f'the sim to receive commands again after restarting {node}',
     )
     t_back = probe.wait_sim(0.0)
     start = probe.latest_odom()

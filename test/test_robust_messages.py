@@ -5,7 +5,8 @@ messages (foot targets, joint targets, body pose, twist, gait pattern) must be d
 counted: the sim's ``dropped_commands`` in ``/diagnostics`` grows by exactly the number sent
 (for bursts, by no more than were sent), the other nodes log a throttled ``dropped ...`` warning
 with their running count. The robot stays up with finite state, and the good command stream
-goes on.
+goes on. While drops are counted the good stream runs at 20 Hz (``/gait rate``), so that a bad
+command is not pushed out of the sim's depth-10 queue by good ones on a busy machine.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from hexapod_ros import names
 from hexapod_ros.benchmark import DiagnosticsLog
 from hexapod_ros.core.robot_model import default_geometry
 from hexapod_ros.harness import Probe, Stack, init_ros, tilt_deg
+from hexapod_ros.nodes import gait_node
 from hexapod_ros.nodes.qos import LATCHED, STREAM
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
@@ -33,6 +35,7 @@ UPPER = GEOMETRY.upper.reshape(-1)
 LOWER = GEOMETRY.lower.reshape(-1)
 THROTTLE = 2.0  # [s] the nodes' warning throttle
 DROPPED = 'dropped_commands'
+SLOW_RATE = 20.0  # [Hz] /gait rate while counting drops
 
 
 class Rig:
@@ -54,11 +57,30 @@ class Rig:
         self.dropped = 0  # the sim's dropped_commands as last read
         self.last_log = {n: -math.inf for n in self.sent}  # wall time a drop was last logged
 
+    def record_commands(self, seconds: float) -> list[list[float]]:
+        """The values arriving on each of the 18 command topics in ``seconds`` (wall), once
+        all 18 are flowing (subscribed only for the call)."""
+        values: list[list[float]] = [[] for _ in names.COMMAND_TOPICS]
+        subs = [
+            self.probe.create_subscription(
+                Float64, t, lambda m, i=i: values[i].append(m.data), 100
+            )
+            for i, t in enumerate(names.COMMAND_TOPICS)
+        ]
+        try:
+            self.probe.wait_for(lambda: all(values), 10.0, 'commands on all 18 topics')
+            for v in values:
+                v.clear()
+            self.probe.spin_for(seconds)
+        finally:
+            for sub in subs:
+                self.probe.destroy_subscription(sub)
+        return values
+
     def wait_matched(self) -> None:
-        # The probe itself subscribes to the command topics: the sim makes it two.
         for pub in self.commands:
             self.probe.wait_for(
-                lambda p=pub: p.get_subscription_count() >= 2,
+                lambda p=pub: p.get_subscription_count() >= 1,
                 30.0,
                 f'the sim subscribing {pub.topic_name}',
             )
@@ -101,14 +123,19 @@ def rig(tmp_path_factory):
     init_ros()
     s = Stack(log_dir=tmp_path_factory.mktemp('logs'))
     s.start()
-    probe = Probe(
-        topics=('odom', 'clock', 'joint_states', 'commands'), name='robust_messages_probe'
-    )
+    # The 18 command topics are recorded only when a test asks (record_commands): 1800
+    # messages/s would load the probe for the whole module.
+    probe = Probe(topics=('odom', 'clock', 'joint_states'), name='robust_messages_probe')
     try:
         probe.wait_ready()
         r = Rig(s, probe)
         r.wait_matched()
         probe.wait_sim(2.0)  # the joint publisher's start-up ramp
+        # A slower good stream (20 Hz instead of 100) gives a bad command 0.5 s, not 0.1 s, in
+        # the sim's depth-10 queue before newer ones push it out: exact counts hold on a busy
+        # machine too. test_good_command_stream_resumes sets the rate back.
+        res = probe.set_param(names.GAIT_NODE, 'rate', SLOW_RATE)
+        assert res.successful, f'/gait rate {SLOW_RATE} should be accepted: {res.reason}'
         r.dropped = r.dropped_now()
         assert r.dropped == 0, f'the sim should have dropped nothing yet, dropped {r.dropped}'
         yield r
@@ -120,7 +147,17 @@ def rig(tmp_path_factory):
 def check_up(r: Rig, since: float, what: str) -> None:
     """The robot stood (base > 0.05 m, tilt < 30 deg) with finite state since sim time
     ``since``, and every node is alive."""
-    r.probe.wait_sim(0.3)
+    # Judged on what has arrived: under load the probe may handle /clock ahead of the rest.
+    r.probe.wait_for(
+        lambda: (
+            r.probe.odom
+            and r.probe.odom[-1].t >= since + 0.3
+            and r.probe.joint_states
+            and r.probe.joint_states[-1][0] >= since + 0.3
+        ),
+        30.0,
+        f'odometry and joint states 0.3 s of sim time after t={since:.2f}',
+    )
     samples = r.probe.odom_since(since)
     assert samples, f'{what}: expected odometry since t={since:.2f}'
     values = np.array([np.concatenate([x.xyz, x.rpy, x.twist]) for x in samples])
@@ -208,15 +245,10 @@ def test_burst_of_1000_bad_commands(rig):
     check_up(r, t0, f'after a burst of {n} bad commands')
 
 
-def _last_good(values, i: int) -> float:
-    # The probe hears its own bad commands too: the joint publisher's are finite, in range.
-    return next(v for v in reversed(values) if LOWER[i] <= v <= UPPER[i])
-
-
 def test_burst_of_1000_good_commands(rig):
     """The current commands, 1000 times as fast as possible: nothing dropped, nothing moves."""
     r = rig
-    current = [_last_good(s.values, i) for i, s in enumerate(r.probe.commands)]
+    current = [v[-1] for v in r.record_commands(0.2)]
     t0 = r.probe.wait_sim(0.0)
     z0 = r.probe.latest_odom().xyz[2]
     for i in range(1000):
@@ -415,17 +447,18 @@ def test_huge_joint_targets_are_forwarded_and_dropped_by_the_sim(rig):
 
 def test_good_command_stream_resumes(rig):
     r = rig
-    for st in r.probe.commands:
-        st.wall.clear()
-        st.values.clear()
+    spec = next(s for s in gait_node.SPECS if s.name == 'rate')
+    res = r.probe.set_param(names.GAIT_NODE, 'rate', spec.default)
+    assert res.successful, f'/gait rate {spec.default} should be accepted: {res.reason}'
+    r.probe.wait_sim(0.5)
     received0 = r.diag.wait_next(r.probe)['commands_received']
     t0 = r.probe.wait_sim(0.0)
-    r.probe.spin_for(2.0)
-    rates = [st.rate() for st in r.probe.commands]
+    recorded = r.record_commands(2.0)
+    rates = [len(v) / 2.0 for v in recorded]
     assert min(rates) >= 50.0, (
         f'every command topic should carry >= 50 Hz again, slowest {min(rates):.1f} Hz'
     )
-    values = np.concatenate([np.asarray(st.values) for st in r.probe.commands])
+    values = np.concatenate([np.asarray(v) for v in recorded])
     assert np.all(np.isfinite(values)), 'the command stream must be finite'
     assert np.all((values >= LOWER.min()) & (values <= UPPER.max())), (
         'the command stream must lie within the joint ranges'
