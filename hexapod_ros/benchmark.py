@@ -214,56 +214,84 @@ class DiagnosticsLog:
         return self.latest
 
 
-def first_change_latency(
-    probe, t0: float, before: list[float | None], tol: float = 1e-9
-) -> float | None:
-    """Wall seconds from ``t0`` to the first command (on any of the 18 topics) that differs
-    from that topic's value ``before`` by more than ``tol`` [rad]; None if none yet."""
-    best = None
-    for stats, old in zip(probe.commands, before, strict=True):
-        if old is None:
-            continue
-        for wall, value in zip(reversed(stats.wall), reversed(stats.values), strict=True):
-            if wall < t0:
-                break
-            if abs(value - old) > tol and (best is None or wall - t0 < best):
-                best = wall - t0
-    return best
+#: Command topics watched for the latency: femur and tibia of the two front legs, which a
+#: change of body_pitch moves (a few topics, so the probe keeps up on a busy machine).
+LATENCY_TOPICS = tuple(names.command_topic(k, j) for k in (0, 5) for j in (2, 3))
 
 
-def _last_before(stats, t0: float) -> float | None:
-    for wall, value in zip(reversed(stats.wall), reversed(stats.values), strict=True):
-        if wall < t0:
-            return value
-    return None
+class CommandWatch:
+    """Arrival times (wall, monotonic) and values of some command topics, on ``node``."""
+
+    def __init__(self, node, topics: Sequence[str] = LATENCY_TOPICS) -> None:
+        from std_msgs.msg import Float64
+
+        from hexapod_ros.harness import TopicStats
+
+        self.stats = [TopicStats() for _ in topics]
+        for st, topic in zip(self.stats, topics, strict=True):
+            node.create_subscription(Float64, topic, lambda m, st=st: self._on(st, m), 100)
+
+    @staticmethod
+    def _on(st, msg) -> None:
+        st.wall.append(time.monotonic())
+        st.values.append(msg.data)
+
+    def last_before(self, t0: float) -> list[float | None]:
+        """Each topic's last value received before wall time ``t0``."""
+        out = []
+        for st in self.stats:
+            value = None
+            for wall, v in zip(reversed(st.wall), reversed(st.values), strict=True):
+                if wall < t0:
+                    value = v
+                    break
+            out.append(value)
+        return out
+
+    def first_change(
+        self, t0: float, before: list[float | None], tol: float = 1e-9
+    ) -> float | None:
+        """Wall seconds from ``t0`` to the first value (on any topic) that differs from that
+        topic's value ``before`` by more than ``tol`` [rad]; None if none yet."""
+        best = None
+        for st, old in zip(self.stats, before, strict=True):
+            if old is None:
+                continue
+            for wall, value in zip(reversed(st.wall), reversed(st.values), strict=True):
+                if wall < t0:
+                    break
+                if abs(value - old) > tol and (best is None or wall - t0 < best):
+                    best = wall - t0
+        return best
+
+    def steady(self, samples: int = 10) -> bool:
+        """The last ``samples`` values of every topic are equal (the robot stands still)."""
+        vals = [list(st.values)[-samples:] for st in self.stats]
+        return all(len(v) == samples and max(v) - min(v) <= 1e-12 for v in vals)
 
 
-def _steady(probe, samples: int = 10) -> bool:
-    vals = [list(s.values)[-samples:] for s in probe.commands]
-    return all(len(v) == samples and max(v) - min(v) <= 1e-12 for v in vals)
-
-
-def set_to_command_latency(probe, trials: int, angle: float = 2.0) -> list[float]:
+def set_to_command_latency(
+    probe, watch: CommandWatch, trials: int, angle: float = 2.0
+) -> list[float]:
     """Latencies [s] from sending ``/teleop body_pitch`` (alternately ``angle`` and 0 deg) to
-    the first changed joint command the probe receives (the robot idle, commands steady)."""
+    the first changed joint command ``watch`` receives (the robot idle, commands steady)."""
     out = []
     for k in range(trials):
-        # Commands are constant when the robot stands and the posture blend has arrived.
-        try:
-            probe.wait_for(lambda: _steady(probe), 10.0, 'a steady command stream')
+        try:  # constant commands: the robot stands and the posture blend has arrived
+            probe.wait_for(watch.steady, 10.0, 'a steady command stream')
         except TimeoutError:
             pass  # measure anyway: a change is still a change beyond tol
         t0 = time.monotonic()
-        before = [_last_before(s, t0) for s in probe.commands]
+        before = watch.last_before(t0)
         res = probe.set_param(names.TELEOP_NODE, 'body_pitch', angle if k % 2 == 0 else 0.0)
         if not res.successful:
             raise RuntimeError(f'body_pitch refused: {res.reason}')
         probe.wait_for(
-            lambda t0=t0, before=before: first_change_latency(probe, t0, before) is not None,
+            lambda t0=t0, before=before: watch.first_change(t0, before) is not None,
             10.0,
             'a changed joint command',
         )
-        out.append(first_change_latency(probe, t0, before))
+        out.append(watch.first_change(t0, before))
     return out
 
 
@@ -305,8 +333,9 @@ def stack_at_real_time(cpu_window: float, latency_trials: int) -> StackFigures:
     init_ros()
     stack = Stack()
     stack.start()
-    probe = Probe(topics=('clock', 'commands'), name='hexapod_benchmark')
+    probe = Probe(topics=('clock',), name='hexapod_benchmark')
     diag = DiagnosticsLog(probe)
+    watch = CommandWatch(probe)
     try:
         probe.wait_ready()
         probe.wait_sim(2.0)  # the joint publisher's start-up ramp
@@ -319,7 +348,7 @@ def stack_at_real_time(cpu_window: float, latency_trials: int) -> StackFigures:
         d = diag.wait_next(probe)
         probe.set_param(names.TELEOP_NODE, 'motion', 'idle')
         probe.wait_sim(2.0)
-        latency = set_to_command_latency(probe, latency_trials)
+        latency = set_to_command_latency(probe, watch, latency_trials)
         probe.set_param(names.TELEOP_NODE, 'body_pitch', 0.0)
         dead = stack.dead()
         if dead:
@@ -355,10 +384,13 @@ def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
     )
 
     log('benchmark: physics ...')
-    seconds = 2.0 if quick else 10.0
+    seconds, rounds = (1.0, 3) if quick else (2.0, 5)
     sim, stand = standing_simulation()
-    raw = mj_step_rate(sim, stand, seconds)
-    ctrl = control_step_rate(sim, stand, seconds)
+    # Alternated, best of the rounds: other processes slow both alike, not one of them.
+    raw = ctrl = 0.0
+    for _ in range(rounds):
+        raw = max(raw, mj_step_rate(sim, stand, seconds))
+        ctrl = max(ctrl, control_step_rate(sim, stand, seconds))
     n_sub = sim.hm.n_substeps
     rows += [
         Row(
@@ -366,7 +398,7 @@ def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
             'MuJoCo raw mj_step',
             raw,
             'steps/s',
-            f'timestep {sim.hm.timestep * 1e3:.3f} ms, {seconds:g} s sim, standing',
+            f'timestep {sim.hm.timestep * 1e3:.3f} ms; best of {rounds} x {seconds:g} s sim',
         ),
         Row(
             'control_step_rate',
