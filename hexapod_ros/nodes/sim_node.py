@@ -271,10 +271,10 @@ class SimNode(Node):
         if self.steps % self._odom_every == 0:
             self._publish_odom_imu_contacts(stamp)
 
-    def _stamp(self):
-        t = self.sim.time
-        sec = int(t)
-        return TimeMsg(sec=sec, nanosec=round((t - sec) * 1e9) % 1_000_000_000)
+    def _stamp(self) -> TimeMsg:
+        """The physics time as a ROS time stamp."""
+        sec, nanosec = divmod(round(self.sim.time * 1e9), 1_000_000_000)
+        return TimeMsg(sec=sec, nanosec=nanosec)
 
     def _publish_odom_imu_contacts(self, stamp) -> None:
         xyz, quat = self.sim.base_pose()
