@@ -471,3 +471,27 @@ def test_good_command_stream_resumes(rig):
     assert z.max() - z.min() < 0.005, (
         f'standing, the base should be steady within 5 mm, varied {z.max() - z.min():.4f} m'
     )
+
+
+def test_diagnostics_report_the_loop_timing(rig):
+    """The sim's /diagnostics carry the wall-clock period of its paced 300 Hz loop."""
+    d = rig.diag.wait_next(rig.probe)
+    keys = (
+        'loop_period_target_ms',
+        'loop_period_p50_ms',
+        'loop_period_p99_ms',
+        'loop_period_max_ms',
+        'loop_period_samples',
+    )
+    missing = [k for k in keys if k not in d]
+    assert not missing, f'/diagnostics should report {missing}: {sorted(d)}'
+    target = d['loop_period_target_ms']
+    assert target == pytest.approx(1e3 / 300.0, rel=1e-3), (
+        f'the target period should be 1/300 s at real_time_factor 1, is {target} ms'
+    )
+    assert d['loop_period_samples'] > 100, f'expected the last steps timed: {d}'
+    p50, p99, worst = d['loop_period_p50_ms'], d['loop_period_p99_ms'], d['loop_period_max_ms']
+    assert 0.5 * target < p50 < 1.5 * target, (
+        f'paced at real time, the median period should be near {target:.3f} ms, is {p50:.3f}'
+    )
+    assert p50 <= p99 <= worst, f'expected p50 <= p99 <= max, got {p50}, {p99}, {worst}'
