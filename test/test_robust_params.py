@@ -81,8 +81,8 @@ def _teleop_allows(old: dict, new: dict, name: str) -> bool:
             return False
         if name == 'sit_height' and not _reachable({**new, 'stand': False}):
             return False
-    if name in (*POSE, 'posture'):
-        return _reachable(new)
+    if name in (*POSE, 'posture'):  # the standing pose, also while sitting (to stand up)
+        return _reachable({**new, 'stand': True})
     return True
 
 

@@ -142,7 +142,8 @@ class TeleopNode(Node):
         if 'posture' in changing:
             proposed.update(self._preset_values(str(proposed['posture'])))
         if 'posture' in changing or changing & set(POSE_PARAMS):
-            return self._reachability(proposed)
+            # Against the standing pose also while sitting: standing up must reach it.
+            return self._reachability({**proposed, 'stand': True})
         return None
 
     # -- applying ---------------------------------------------------------------------------
