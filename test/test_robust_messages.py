@@ -211,8 +211,9 @@ def test_command_within_the_slack_is_clipped_not_dropped(rig):
     r = rig
     slack = float(r.probe.get_param(names.SIM_NODE, 'command_slack'))
     t0 = r.probe.wait_sim(0.0)
-    for pub, v in zip(r.commands, (UPPER + 0.5 * slack).tolist(), strict=True):
-        pub.publish(Float64(data=v))
+    # One joint (leg 0's coxa) only: all 18 at their upper limit until the next good command
+    # (50 ms at the 20 Hz stream) would be a kick, not what this test is about.
+    r.commands[0].publish(Float64(data=float(UPPER[0] + 0.5 * slack)))
     new = r.newly_dropped(0)
     assert new == 0, (
         f'a command within command_slack ({slack:g} rad) of the range is clipped, not dropped; '
