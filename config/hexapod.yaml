@@ -40,6 +40,7 @@ ik:
 joint_publisher:
   ros__parameters:
     ramp_time: 1.0          # safe start-up ramp to the first commanded pose [s]
+    jump_threshold: 0.15    # a bigger jump in the targets is ramped to over ramp_time [rad]
 
 mujoco_sim:
   ros__parameters:

@@ -7,7 +7,8 @@ the topics the paper's Gazebo controllers (and the MuJoCo sim node here) listen 
 Safe start-up: the first ``ramp_time`` seconds blend from where the joints are (measured on
 ``/joint_states``; zero if nothing is measured within ``state_wait``) to the live targets with
 a smoothstep, so the robot never jumps to its first pose (the original ramped from zero over
-50 frames at 50 Hz).
+50 frames at 50 Hz). The same ramp starts from the last command whenever the targets jump by more
+than ``jump_threshold`` (a restarted gait or IK node begins from its own start pose).
 """
 
 from __future__ import annotations
@@ -27,6 +28,9 @@ from hexapod_ros.nodes.runner import run
 SPECS = (
     ParamSpec('ramp_time', 1.0, 'start-up blend from the measured pose to the targets', 's',
               0.0, 30.0),
+    ParamSpec('jump_threshold', 0.15, 'a target this far from the last command (any joint) is '
+              'not followed at once but ramped to over ramp_time, e.g. after a node restarted',
+              'rad', 0.01, 10.0),
     ParamSpec('state_wait', 2.0, 'how long to wait for /joint_states before ramping from zero',
               's', 0.0, 60.0),
 )
@@ -60,6 +64,8 @@ class JointPublisherNode(Node):
         self._ramp_from: np.ndarray | None = None
         self._ramp_start = None
         self._first_target_time = None
+        self._last_command: np.ndarray | None = None
+        self.jumps = 0
         self.bad_messages = 0
         self.published = 0
         self.create_subscription(JointState, names.JOINT_TARGETS_TOPIC, self._on_targets, STREAM)
@@ -100,6 +106,14 @@ class JointPublisherNode(Node):
             self.get_logger().info(
                 f'ramping to the targets over {float(self._values["ramp_time"]):g} s from the '
                 + ('measured pose' if self._measured is not None else 'zero pose'))
+        elif (self._ramp_from is None and self._last_command is not None and np.max(
+                np.abs(target - self._last_command)) > float(self._values['jump_threshold'])):
+            self.jumps += 1
+            self.get_logger().warning(
+                f'targets jumped by {np.max(np.abs(target - self._last_command)):.2f} rad: '
+                f'ramping over {float(self._values["ramp_time"]):g} s (jump #{self.jumps})')
+            self._ramp_from = self._last_command
+            self._ramp_start = now
         command = target
         if self._ramp_from is not None:
             ramp_time = float(self._values['ramp_time'])
@@ -108,7 +122,10 @@ class JointPublisherNode(Node):
             command = self._ramp_from + s * (target - self._ramp_from)
             if s >= 1.0:
                 self._ramp_from = None
-                self.destroy_subscription(self._state_sub)
+                if self._state_sub is not None:
+                    self.destroy_subscription(self._state_sub)
+                    self._state_sub = None
+        self._last_command = command
         for pub, value in zip(self._pubs, command.tolist(), strict=True):
             pub.publish(Float64(data=value))
         self.published += 1
