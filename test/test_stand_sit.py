@@ -13,11 +13,14 @@ from hexapod_ros.harness import Probe, running_stack, tilt_deg
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
 
 SIT_HEIGHT = 0.045  # /teleop sit_height default [m]
+RAMP_TIME = 3.0  # [s] joint publisher start-up ramp for this test
 
 
 @pytest.fixture(scope='module')
 def stack(tmp_path_factory):
-    overrides = {names.SIM_NODE: {'start_pose': 'lying'}, names.TELEOP_NODE: {'stand': False}}
+    # A slow start-up ramp keeps the robot near its lying pose while the probe discovers it.
+    overrides = {names.SIM_NODE: {'start_pose': 'lying'}, names.TELEOP_NODE: {'stand': False},
+                 names.JOINT_PUBLISHER_NODE: {'ramp_time': RAMP_TIME}}
     with running_stack(topics=('odom', 'clock', 'contacts'), warmup=0.0, overrides=overrides,
                        log_dir=tmp_path_factory.mktemp('logs')) as sp:
         yield sp
@@ -35,10 +38,10 @@ def _set(probe: Probe, name: str, value) -> None:
 
 def test_starts_lying_then_sits(stack):
     _, probe = stack
-    first = probe.odom[0] if probe.odom else probe.latest_odom()
-    assert first.xyz[2] < 0.035, (
-        f'expected to start lying (base < 0.035 m), got {first.xyz[2]:.3f}')
-    probe.wait_sim(3.0)  # the joint publisher's ramp brings the legs under the body
+    probe.latest_odom()
+    lowest = min(s.xyz[2] for s in probe.odom)
+    assert lowest < 0.035, f'expected to start lying (base < 0.035 m), lowest seen {lowest:.3f}'
+    probe.wait_sim(RAMP_TIME + 1.0)  # the joint publisher's ramp brings the legs under the body
     z = _height(probe, 1.0)
     assert abs(z.mean() - SIT_HEIGHT) < 0.01, (
         f'sitting: base should be at sit_height {SIT_HEIGHT} m +- 1 cm, is {z.mean():.3f}')
