@@ -392,6 +392,13 @@ INTERNAL = [
         names.IK_NODE,
         'dropped a body pose with non-finite values or a zero quaternion',
     ),
+    (
+        'joints_huge',
+        'joints',
+        lambda: _joints(values=[1e6] * names.NUM_JOINTS),
+        names.JOINT_PUBLISHER_NODE,
+        'dropped joint targets outside the joint ranges',
+    ),
 ]
 COUNT = re.compile(r'\((\d+) (?:bad messages )?so far\)')
 
@@ -432,18 +439,6 @@ def test_finite_but_unreachable_foot_targets_hold_the_last_angles(rig):
         lambda: r.stack.log(names.IK_NODE).count(text) > before, 10.0, f'/ik to log {text!r}'
     )
     check_up(r, t0, 'after unreachable foot targets')
-
-
-def test_huge_joint_targets_are_forwarded_and_dropped_by_the_sim(rig):
-    """The joint publisher forwards finite targets; the sim drops the 18 out-of-range ones."""
-    r = rig
-    t0 = r.probe.wait_sim(0.0)
-    r.pubs['joints'].publish(_joints(values=[1e6] * names.NUM_JOINTS))
-    new = r.newly_dropped(names.NUM_JOINTS)
-    assert new == names.NUM_JOINTS, (
-        f'the sim should drop the {names.NUM_JOINTS} forwarded huge commands, dropped {new}'
-    )
-    check_up(r, t0, 'after huge joint targets')
 
 
 def test_good_command_stream_resumes(rig):

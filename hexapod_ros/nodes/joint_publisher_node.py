@@ -21,9 +21,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from hexapod_ros import names
+from hexapod_ros.core.robot_model import default_geometry
 from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare
 from hexapod_ros.nodes.qos import STREAM
 from hexapod_ros.nodes.runner import run
+
+RANGE_SLACK = 0.05  # [rad] the IK never leaves the joint ranges; more than this is malformed
 
 SPECS = (
     ParamSpec('ramp_time', 1.0, 'start-up blend from the measured pose to the targets', 's',
@@ -59,6 +62,8 @@ class JointPublisherNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(names.JOINT_PUBLISHER_NODE, **kwargs)
         self._values = declare(self, SPECS)
+        geometry = default_geometry()
+        self._lower, self._upper = geometry.lower.reshape(-1), geometry.upper.reshape(-1)
         self._pubs = [self.create_publisher(Float64, t, STREAM) for t in names.COMMAND_TOPICS]
         self._measured: np.ndarray | None = None
         self._ramp_from: np.ndarray | None = None
@@ -72,6 +77,12 @@ class JointPublisherNode(Node):
         self._state_sub = self.create_subscription(
             JointState, names.JOINT_STATES_TOPIC, self._on_state, STREAM)
         self._guard = ParameterGuard(self, SPECS, self._apply)
+
+    def _drop(self, why: str) -> None:
+        self.bad_messages += 1
+        self.get_logger().warning(
+            f'dropped joint targets {why} ({self.bad_messages} bad messages so far)',
+            throttle_duration_sec=2.0)
 
     def _apply(self, changed: Mapping[str, Value]) -> None:
         self._values.update(changed)
@@ -88,10 +99,10 @@ class JointPublisherNode(Node):
     def _on_targets(self, msg: JointState) -> None:
         target = reorder(msg, names.JOINT_NAMES)
         if target is None or not np.all(np.isfinite(target)):
-            self.bad_messages += 1
-            self.get_logger().warning(
-                f'dropped joint targets that are incomplete or not finite '
-                f'({self.bad_messages} so far)', throttle_duration_sec=2.0)
+            self._drop('that are incomplete or not finite')
+            return
+        if np.any((target < self._lower - RANGE_SLACK) | (target > self._upper + RANGE_SLACK)):
+            self._drop(f'outside the joint ranges (allowed: the URDF limits + {RANGE_SLACK} rad)')
             return
         now = self.get_clock().now()
         if self._ramp_start is None:
