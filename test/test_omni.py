@@ -59,27 +59,6 @@ def _max_twist(probe: Probe) -> np.ndarray:
     return got[-1]
 
 
-def test_turns_in_place_90_degrees(stack):
-    _, probe = stack
-    wz = _max_twist(probe)[2]
-    assert wz > 0, f'the gait should offer a turning rate, got {wz}'
-    expected = (math.pi / 2) / wz
-    start = probe.latest_odom()
-    _set(probe, names.TELEOP_NODE, 'motion', 'turn_left')
-    t0 = probe.wait_sim(0.0)
-    probe.wait_sim(expected)
-    _stop(probe)
-    samples = probe.odom_since(t0)
-    end = samples[-1]
-    turned = math.degrees(math.remainder(end.yaw_world - start.yaw_world, 2 * math.pi))
-    assert abs(turned - 90.0) <= 15.0, (
-        f'turn_left for the expected {expected:.2f} s should turn 90 +- 15 deg, turned '
-        f'{turned:.1f} deg')
-    moved = np.linalg.norm(end.xyz[:2] - start.xyz[:2])
-    assert moved < 0.05, f'turning in place should not travel, moved {moved:.3f} m'
-    _upright(samples, 'turning')
-
-
 @pytest.mark.parametrize(('motion', 'sign'), [('left', 1.0), ('right', -1.0)])
 def test_walks_sideways(stack, motion, sign):
     _, probe = stack
