@@ -318,6 +318,25 @@ class Probe(Node):
         return Parameter.from_parameter_msg(
             _as_parameter_msg(name, res.values[0])).value
 
+    def max_twist(self, timeout: float = 10.0) -> np.ndarray:
+        """(vx [m/s], vy [m/s], wz [rad/s]): the gait's fastest twist, from its latched topic."""
+        from hexapod_ros.nodes.qos import LATCHED
+
+        got: list[np.ndarray] = []
+        sub = self.create_subscription(
+            Twist, names.MAX_VELOCITY_TOPIC,
+            lambda m: got.append(np.array([m.linear.x, m.linear.y, m.angular.z])), LATCHED)
+        try:
+            self.wait_for(lambda: bool(got), timeout, names.MAX_VELOCITY_TOPIC)
+        finally:
+            self.destroy_subscription(sub)
+        return got[-1]
+
+    def stop_walking(self, settle: float = 2.0) -> None:
+        """``/teleop motion idle``, then ``settle`` seconds of sim time."""
+        self.set_or_raise(names.TELEOP_NODE, 'motion', 'idle')
+        self.wait_sim(settle)
+
     # -- measurements -------------------------------------------------------------------
     def odom_since(self, t0: float) -> list[OdomSample]:
         return [s for s in self.odom if s.t >= t0]
@@ -331,6 +350,21 @@ def _as_parameter_msg(name, value):
     from rcl_interfaces.msg import Parameter as ParameterMsg
 
     return ParameterMsg(name=name, value=value)
+
+
+def fall_reason(samples: Iterable[OdomSample], min_height: float = 0.05,
+                max_tilt_deg: float = 30.0) -> str | None:
+    """Why these samples show a fall (base below ``min_height`` [m] or tilted more than
+    ``max_tilt_deg``), or None."""
+    samples = list(samples)
+    if not samples:
+        return 'no odometry samples'
+    low = min(s.xyz[2] for s in samples)
+    tilt = max(tilt_deg(s) for s in samples)
+    if low > min_height and tilt < max_tilt_deg:
+        return None
+    return (f'base went to {low:.3f} m (must stay above {min_height} m) and tilted up to '
+            f'{tilt:.1f} deg (must stay under {max_tilt_deg} deg)')
 
 
 def tilt_deg(sample: OdomSample) -> float:

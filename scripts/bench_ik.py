@@ -10,9 +10,7 @@ pose of one call that solves a batch of poses ((N, 6, 3) inputs), both in micros
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -22,17 +20,9 @@ try:
 except ImportError:  # running from a checkout without installing the package
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from hexapod_ros.benchmark import median_seconds
 from hexapod_ros.core.kinematics import DEFAULT_BODY_HEIGHT, DEFAULT_STANCE_RADIUS, Kinematics
 from hexapod_ros.core.robot_model import default_geometry
-
-
-def _median_seconds(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -47,14 +37,14 @@ def main(argv: list[str] | None = None) -> None:
     xyz = np.array([0.0, 0.0, DEFAULT_BODY_HEIGHT])
     rpy = np.radians([5.0, -5.0, 3.0])
 
-    single = _median_seconds(lambda: kin.solve(feet, xyz, rpy), args.repeats)
+    single = median_seconds(lambda: kin.solve(feet, xyz, rpy), args.repeats)
     assert kin.solve(feet, xyz, rpy).all_ok
 
     n = args.batch
     feet_b = feet + rng.normal(0.0, 0.01, (n, 6, 3))
     xyz_b = xyz + rng.normal(0.0, 0.005, (n, 3))
     rpy_b = rng.normal(0.0, np.radians(3.0), (n, 3))
-    batch = _median_seconds(lambda: kin.solve(feet_b, xyz_b, rpy_b), max(10, args.repeats // 100))
+    batch = median_seconds(lambda: kin.solve(feet_b, xyz_b, rpy_b), max(10, args.repeats // 100))
     ok = kin.solve(feet_b, xyz_b, rpy_b).ok.mean()
 
     print(f'solve, one pose (6 legs):   {single * 1e6:8.1f} us  (median of {args.repeats})')

@@ -13,7 +13,7 @@ import pytest
 
 from hexapod_ros import names
 from hexapod_ros.core.gait import PATTERNS
-from hexapod_ros.harness import Probe, running_stack, tilt_deg
+from hexapod_ros.harness import Probe, fall_reason, running_stack
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
 
@@ -32,31 +32,9 @@ def _set(probe: Probe, node: str, name: str, value) -> None:
     probe.set_or_raise(node, name, value)
 
 
-def _stop(probe: Probe) -> None:
-    _set(probe, names.TELEOP_NODE, 'motion', 'idle')
-    probe.wait_sim(2.0)
-
-
 def _upright(samples, what: str) -> None:
-    low = min(s.xyz[2] for s in samples)
-    tilt = max(tilt_deg(s) for s in samples)
-    assert low > 0.05 and tilt < 30.0, (
-        f'{what}: expected no fall (base > 0.05 m, tilt < 30 deg), got {low:.3f} m, '
-        f'{tilt:.1f} deg')
-
-
-def _max_twist(probe: Probe) -> np.ndarray:
-    from geometry_msgs.msg import Twist
-
-    from hexapod_ros.nodes.qos import LATCHED
-
-    got = []
-    sub = probe.create_subscription(
-        Twist, names.MAX_VELOCITY_TOPIC,
-        lambda m: got.append(np.array([m.linear.x, m.linear.y, m.angular.z])), LATCHED)
-    probe.wait_for(lambda: bool(got), 10.0, names.MAX_VELOCITY_TOPIC)
-    probe.destroy_subscription(sub)
-    return got[-1]
+    reason = fall_reason(samples)
+    assert reason is None, f'{what}: expected no fall, but the {reason}'
 
 
 @pytest.mark.parametrize(('motion', 'sign'), [('left', 1.0), ('right', -1.0)])
@@ -66,7 +44,7 @@ def test_walks_sideways(stack, motion, sign):
     _set(probe, names.TELEOP_NODE, 'motion', motion)
     t0 = probe.wait_sim(0.0)
     probe.wait_sim(5.0)
-    _stop(probe)
+    probe.stop_walking()
     samples = probe.odom_since(t0)
     d = samples[-1].xyz[:2] - start.xyz[:2]
     c, s = math.cos(start.yaw_world), math.sin(start.yaw_world)
@@ -89,7 +67,7 @@ def test_each_gait_walks_a_metre_with_its_support_pattern(stack, gait):
         lambda: np.linalg.norm(probe.latest_odom().xyz[:2] - start.xyz[:2]) >= 1.0, 60.0,
         f'{gait}: the base to cover 1 m')
     t1 = probe.wait_sim(0.0)
-    _stop(probe)
+    probe.stop_walking()
     samples = probe.odom_since(t0)
     _upright(samples, gait)
     # Steady walking only: skip the start-up (up to 1.5 cycles) and the last stride.
@@ -113,7 +91,7 @@ def test_gait_switch_mid_walk(stack):
     for gait in ('wave', 'ripple', 'tripod'):
         _set(probe, names.TELEOP_NODE, 'gait', gait)
         probe.wait_sim(3.0)
-    _stop(probe)
+    probe.stop_walking()
     samples = probe.odom_since(t0)
     _upright(samples, 'gait switches')
     d = np.linalg.norm(samples[-1].xyz[:2] - samples[0].xyz[:2])

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hexapod_ros import names
-from hexapod_ros.harness import ALL_NODES, Probe, Stack, running_stack, tilt_deg
+from hexapod_ros.harness import ALL_NODES, Probe, Stack, fall_reason, running_stack
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
 
@@ -44,10 +44,8 @@ def _walk(probe: Probe, motion: str, seconds: float):
 
 
 def _check_upright(samples, what: str) -> None:
-    low = min(s.xyz[2] for s in samples)
-    tilt = max(tilt_deg(s) for s in samples)
-    assert low > 0.05, f'{what}: base must stay above 0.05 m, fell to {low:.3f} m'
-    assert tilt < 30.0, f'{what}: tilt must stay under 30 deg, reached {tilt:.1f} deg'
+    reason = fall_reason(samples)
+    assert reason is None, f'{what}: expected no fall, but the {reason}'
 
 
 def test_stands_and_holds(stack):

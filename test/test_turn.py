@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from hexapod_ros import names
-from hexapod_ros.harness import Probe, config_path, running_stack, tilt_deg
+from hexapod_ros.harness import config_path, fall_reason, running_stack
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
 
@@ -25,47 +25,21 @@ def stack(tmp_path_factory):
         yield sp
 
 
-def _set(probe: Probe, node: str, name: str, value) -> None:
-    probe.set_or_raise(node, name, value)
-
-
-def _stop(probe: Probe) -> None:
-    _set(probe, names.TELEOP_NODE, 'motion', 'idle')
-    probe.wait_sim(2.0)
-
-
 def _upright(samples, what: str) -> None:
-    low = min(s.xyz[2] for s in samples)
-    tilt = max(tilt_deg(s) for s in samples)
-    assert low > 0.05 and tilt < 30.0, (
-        f'{what}: expected no fall (base > 0.05 m, tilt < 30 deg), got {low:.3f} m, '
-        f'{tilt:.1f} deg')
-
-
-def _max_twist(probe: Probe) -> np.ndarray:
-    from geometry_msgs.msg import Twist
-
-    from hexapod_ros.nodes.qos import LATCHED
-
-    got = []
-    sub = probe.create_subscription(
-        Twist, names.MAX_VELOCITY_TOPIC,
-        lambda m: got.append(np.array([m.linear.x, m.linear.y, m.angular.z])), LATCHED)
-    probe.wait_for(lambda: bool(got), 10.0, names.MAX_VELOCITY_TOPIC)
-    probe.destroy_subscription(sub)
-    return got[-1]
+    reason = fall_reason(samples)
+    assert reason is None, f'{what}: expected no fall, but the {reason}'
 
 
 def test_turns_in_place_90_degrees(stack):
     _, probe = stack
-    wz = _max_twist(probe)[2]
+    wz = probe.max_twist()[2]
     assert wz > 0, f'the gait should offer a turning rate, got {wz}'
     expected = (math.pi / 2) / wz
     start = probe.latest_odom()
-    _set(probe, names.TELEOP_NODE, 'motion', 'turn_left')
+    probe.set_or_raise(names.TELEOP_NODE, 'motion', 'turn_left')
     t0 = probe.wait_sim(0.0)
     probe.wait_sim(expected)
-    _stop(probe)
+    probe.stop_walking()
     samples = probe.odom_since(t0)
     end = samples[-1]
     turned = math.degrees(math.remainder(end.yaw_world - start.yaw_world, 2 * math.pi))
