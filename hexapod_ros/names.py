@@ -114,6 +114,10 @@ FOOT_TARGETS_TOPIC = 'hexapod/foot_targets'
 JOINT_TARGETS_TOPIC = 'hexapod/joint_targets'
 #: std_msgs/Float64MultiArray: the gait's ground estimate under each leg, z in O [m], leg k at k.
 GROUND_TOPIC = 'hexapod/gait/ground'
+#: sensor_msgs/JointState: the sim's ``/joint_states`` of each ``/clock`` tick only (sent just
+#: before ``/clock``): the gait's measured soles once per tick, without waking for the 300 Hz
+#: stream.
+TICK_JOINT_STATES_TOPIC = 'hexapod/joint_states_tick'
 
 # Topics that only ``hexapod_demo``'s bag holds (the demo writes them; no node publishes them).
 #: std_msgs/String, JSON: the demo's phases (sim time spans) and the run's settings.

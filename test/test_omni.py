@@ -14,6 +14,7 @@ from conftest import assert_upright, set_ok
 
 from hexapod_ros import names
 from hexapod_ros.core.gait import PATTERNS
+from hexapod_ros.core.gait.params import DEFAULT_CYCLE_TIME
 from hexapod_ros.tools import reproduce
 from hexapod_ros.tools.reference import CONTACT_FORCE
 
@@ -49,28 +50,30 @@ def test_walks_sideways(stack, motion, sign):
 @pytest.mark.parametrize('gait', list(PATTERNS))
 def test_each_gait_walks_and_keeps_the_support_pattern_the_core_predicts(stack, gait):
     """Each gait, 8 s forward in lockstep, reproduces the core-only reference run of it
-    (apex within 1 mm, distance within 1 % and heading within 0.5 deg for the tripod; for the
-    ripple and the wave within 10 %, 3 mm and the reference's own heading spread: see
-    :data:`hexapod_ros.tools.reproduce.DISTANCE_SPREAD_REL`, ``APEX_SPREAD_M`` and
-    ``HEADING_SPREAD_DEG``),
+    (distance within 1 %, heading within 0.5 deg, apex within 1 mm): the tripod at the default
+    cycle, the ripple and the wave at 1.5 s (at 1 s their speed-limited walk is ill-conditioned:
+    the reference itself moves 1.3 % / 0.9 % when it starts 10 ms later; see
+    :data:`hexapod_ros.tools.reproduce.REPRODUCIBLE_CYCLE_TIME`),
     and its support pattern measured from the sim's contact forces (``floor(6 x duty)`` feet
     down: tripod 3, ripple 4, wave 5) holds in the share of samples the reference measures,
     within 5 points (the reference's own spread: ripple 3.3 - 6.8 %).
 
     That share is what the robot does, not the plan: with the servo model (no torque at
     3 rad/s, hexapod_ros/sim/actuator.py) and the paper's gains the ripple's and the wave's
-    fast swings run at the speed limit and land late (``hexapod_reference --gait ripple``:
-    0.5 % of the ticks; tripod 92 %, wave 0 %; the stiff gains reach 99.8 / 34.5 / 0 %, and even
-    a 3 s cycle leaves the wave at 56 % / 77 %). In lockstep the stack measured 91.9 / 6.5 /
-    0.2 % (before touchdown and levelling were on)."""
+    swings land late (``hexapod_reference --gait ripple --stand-seconds 3``: 0.5 % of the ticks
+    at 1 s; at 1.5 s ripple 48 %, wave 0 %; the tripod 92 % at 1 s)."""
     _, probe = stack
     probe.wait_sim(2.5)  # standing still, as the reference starts
-    c = reproduce.compare(probe, gait, 'forward', WALK)
-    heading = max(reproduce.HEADING_DEG, reproduce.HEADING_SPREAD_DEG[gait])
-    distance = reproduce.DISTANCE_SPREAD_REL[gait]
-    problems = c.problems(heading, distance, reproduce.APEX_SPREAD_M[gait])
+    cycle = reproduce.REPRODUCIBLE_CYCLE_TIME[gait]
+    try:
+        c = reproduce.compare(probe, gait, 'forward', WALK, cycle_time=cycle)
+    finally:
+        if cycle is not None:
+            set_ok(probe, names.GAIT_NODE, 'cycle_time', DEFAULT_CYCLE_TIME)
+    problems = c.problems()
     assert not problems, (
-        f'{gait} forward should reproduce hexapod_reference: ' + '; '.join(problems))
+        f'{gait} forward (cycle {cycle or DEFAULT_CYCLE_TIME:g} s) should reproduce '
+        'hexapod_reference: ' + '; '.join(problems))
     assert_upright(probe.odom_since(c.t_command), gait)
     t0, t1 = c.stack.window
     forces = np.array([f for t, f in probe.contacts if t0 <= t <= t1])

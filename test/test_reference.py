@@ -11,6 +11,7 @@ import pytest
 
 from hexapod_ros.core.pid import PAPER_GAINS, PIDGains
 from hexapod_ros.tools import reference as ref
+from hexapod_ros.tools import reproduce
 
 pytestmark = pytest.mark.sim
 
@@ -281,3 +282,21 @@ def test_course_metrics_of_a_turn_and_of_a_sideways_drift() -> None:
     assert drift['cross_per_m'] == pytest.approx(1.0), (
         f'walking 45 deg left of forward drifts 1 m to the left per metre: {drift}'
     )
+
+
+@pytest.mark.parametrize('gait', ['ripple', 'wave'])
+def test_reproducible_cycle_keeps_a_later_start_within_the_reproduction_limits(gait) -> None:
+    """The cycle the stack's reproduction test walks the ripple and the wave at
+    (``reproduce.REPRODUCIBLE_CYCLE_TIME``, 1.5 s) is well-conditioned: the reference started
+    10 ms and 250 ms later walks the same to within the reproduction limits (measured spread
+    0.00 % / 0.06 % distance; at the default 1 s cycle 1.3 % / 0.9 %:
+    ``python -m hexapod_ros.tools.reproduce``)."""
+    cycle = reproduce.REPRODUCIBLE_CYCLE_TIME[gait]
+    s = reproduce.start_sensitivity(gait, cycle, shifts=(0.01, 0.25))
+    assert s.within_limits, (
+        f'{gait} at cycle_time {cycle} s should walk the same when started later: distance '
+        f'spread {s.distance_spread:.3%} (allowed {reproduce.DISTANCE_REL:.0%}), heading '
+        f'{s.heading_spread_deg:.3f} deg (allowed {reproduce.HEADING_DEG}), apex '
+        f'{s.apex_spread * 1e3:.3f} mm (allowed {reproduce.APEX_M * 1e3:g})')
+    assert s.distance_spread < 0.002, (
+        f'{gait} at {cycle} s: measured distance spread 0.00-0.06 %, got {s.distance_spread:.3%}')

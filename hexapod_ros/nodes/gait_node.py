@@ -19,7 +19,8 @@ If no twist arrives for ``cmd_vel_timeout`` seconds the robot is brought to a st
 
 Contact-driven touchdown (``adaptive_touchdown``, on by default; messages through
 :class:`~hexapod_ros.nodes.terrain_io.GaitSensors`): the latest ``/hexapod/foot_contacts``
-(forces above ``contact_threshold``), ``/joint_states`` and ``/hexapod/imu`` give each tick the
+(forces above ``contact_threshold``), the tick's joint states (``/hexapod/joint_states_tick``:
+``/joint_states`` once per tick) and ``/hexapod/imu`` give each tick the
 contacts and where the soles really are (:mod:`hexapod_ros.core.foot_sensing`); a swing ends at
 first contact, a foot without contact reaches down (up to ``max_reach_down`` at
 ``reach_speed``), and each leg's ground estimate is published with every tick on

@@ -2,11 +2,12 @@
 
 :class:`StatePublishers` owns the sim node's publishers and sends, after each control step,
 ``/joint_states`` (every step), ``/hexapod/odom``, ``/hexapod/imu``, ``/hexapod/foot_contacts``
-(every ``odom_every`` steps) and then ``/clock`` (every ``clock_every`` steps: last, so that a
-node woken by the clock finds the state of that time already sent), all stamped with the
-physics time; ``/diagnostics`` when asked; ``/robot_description`` (latched) once. The
-messages are built once and refilled. Where ``tf2_msgs`` is importable (a full ROS 2 install)
-``odom`` -> ``base_link`` goes on ``tf`` with each odometry message
+(every ``odom_every`` steps) and then, every ``clock_every`` steps, the same joint states on
+``hexapod/joint_states_tick`` (for the gait, which needs them once per tick) and ``/clock``
+(last, so that a node woken by the clock finds the state of that time already sent), all
+stamped with the physics time; ``/diagnostics`` when asked; ``/robot_description`` (latched)
+once. The messages are built once and refilled. Where ``tf2_msgs`` is importable (a full
+ROS 2 install) ``odom`` -> ``base_link`` goes on ``tf`` with each odometry message
 (:mod:`hexapod_ros.interop.tf`; ``/tf`` in the root namespace, ``/NS/tf`` under one); where it
 is not (a pip install: it is not on PyPI) no TF is published and the node says so once.
 
@@ -114,6 +115,8 @@ class StatePublishers:
         self.clock_every, self.odom_every = clock_every, odom_every
         depth = SIM_STATE_STREAM
         self._js_pub = node.create_publisher(JointState, names.JOINT_STATES_TOPIC, depth)
+        self._tick_js_pub = node.create_publisher(
+            JointState, names.TICK_JOINT_STATES_TOPIC, depth)
         self._clock_pub = node.create_publisher(ClockMsg, names.CLOCK_TOPIC, depth)
         self._odom_pub = node.create_publisher(Odometry, names.ODOM_TOPIC, depth)
         self._imu_pub = node.create_publisher(Imu, names.IMU_TOPIC, depth)
@@ -154,6 +157,7 @@ class StatePublishers:
             self._imu_pub.publish(imu(t, *sim.imu()))
             self._contact_pub.publish(foot_contacts(sim.foot_contacts()))
         if steps % self.clock_every == 0:
+            self._tick_js_pub.publish(js)
             self._clock.clock = t
             self._clock_pub.publish(self._clock)
 

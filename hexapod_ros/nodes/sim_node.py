@@ -6,7 +6,8 @@ Subscribes the 18 ``/hexapod/joint{k}_{j}_position_controller/command`` topics
 kp 50, ki 0.01, kd 1), clamped to the URDF effort limit, and holds it over the physics
 substeps. Published, stamped with physics time (:mod:`hexapod_ros.nodes.sim_messages`):
 ``/joint_states`` every control step, ``/hexapod/odom``, ``/hexapod/imu``,
-``/hexapod/foot_contacts`` at ``odom_rate`` and then ``/clock`` at ``clock_rate``,
+``/hexapod/foot_contacts`` at ``odom_rate`` and then, at ``clock_rate``, the tick's joint states
+on ``/hexapod/joint_states_tick`` (for the gait) and ``/clock``,
 ``/robot_description`` (latched) and ``/diagnostics`` at 1 Hz (real-time factor, commands
 received and dropped, resets, ``stalls``, loop period and lockstep waits in ms).
 

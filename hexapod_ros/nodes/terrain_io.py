@@ -7,9 +7,11 @@ publishers, turn messages into arrays and back, and count and log what is malfor
 - :data:`TERRAIN_SPECS` (sim node): the read-only ``terrain`` parameters (the course they
   describe: :func:`hexapod_ros.sim.terrain.from_parameters`).
 - :class:`GaitSensors` (gait node): the latest ``/hexapod/foot_contacts`` (std_msgs/
-  Float64MultiArray, normal force on each foot [N], leg k at k), ``/joint_states`` and
-  ``/hexapod/imu`` for the touchdown, and the ground estimates out on ``/hexapod/gait/ground``
-  (std_msgs/Float64MultiArray, z in O [m], leg k at k). Receiving only keeps the latest
+  Float64MultiArray, normal force on each foot [N], leg k at k), the tick's joint states
+  (``hexapod/joint_states_tick``, the sim's ``/joint_states`` once per ``/clock`` tick: 100
+  messages a second instead of 300) and ``/hexapod/imu`` for the touchdown, and the ground
+  estimates out on ``/hexapod/gait/ground`` (std_msgs/Float64MultiArray, z in O [m], leg k at
+  k). Receiving only keeps the latest
   message; it is parsed once per tick: the gait still steps and publishes once per tick, and
   never waits for a sensor.
 - :class:`LevelInputs` (IK node): the latest ``/hexapod/imu`` orientation and the gait's ground
@@ -130,7 +132,7 @@ class GaitSensors:
         self._latest: dict[str, tuple[float, bytes]] = {}
         self._kinds = {'forces': Float64MultiArray, 'joints': JointState, 'attitude': Imu}
         for what, topic in (('forces', names.FOOT_CONTACTS_TOPIC),
-                            ('joints', names.JOINT_STATES_TOPIC),
+                            ('joints', names.TICK_JOINT_STATES_TOPIC),
                             ('attitude', names.IMU_TOPIC)):
             node.create_subscription(self._kinds[what], topic,
                                      functools.partial(self._keep, what), STREAM, raw=True)

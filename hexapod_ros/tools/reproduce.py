@@ -18,14 +18,19 @@ Needs a :class:`~hexapod_ros.tools.harness.Probe` recording ``odom``, ``joint_st
 
 from __future__ import annotations
 
+import argparse
 import itertools
 import math
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from hexapod_ros import names
+from hexapod_ros.core.gait import PATTERNS as GAIT_PATTERNS
 from hexapod_ros.core.gait import GaitEngine
+from hexapod_ros.core.gait.params import DEFAULT_CYCLE_TIME
 from hexapod_ros.core.kinematics import DEFAULT_STANCE_RADIUS, Kinematics
 from hexapod_ros.core.robot_model import default_geometry
 from hexapod_ros.tools import reference as ref
@@ -34,24 +39,18 @@ from hexapod_ros.tools import reference as ref
 DISTANCE_REL = 0.01  # distance, relative to the reference's
 DISTANCE_ABS = 0.001  # [m] ... or this, whichever is larger (a turn in place hardly moves)
 HEADING_DEG = 0.5  # [deg] heading change
-#: How far the heading change of an 8 s walk of the reference itself moves when the walk starts
-#: 10 ms later, from the same stand [deg] (``run_reference(gait, 'forward', 8,
-#: stand_seconds=...)`` for 3.0, 3.01, 3.02, 3.25, 3.5, 5.0 s: tripod +0.077 .. +0.092, ripple
-#: -1.973 .. +1.378, wave -0.664 .. +0.192). The ripple's and the wave's swings run at the
-#: servo's speed limit and land late; their heading depends on sub-millimetre differences of the
-#: start, so only the tripod's can be reproduced to 0.5 deg.
-HEADING_SPREAD_DEG = {'tripod': 0.015, 'ripple': 3.35, 'wave': 0.86}
-#: The distance the ripple and the wave reproduce to (relative), where the tripod keeps
-#: :data:`DISTANCE_REL`: the stack's sensor messages (the sim's IMU, contacts and joint states,
-#: the gait's ground estimates) come from other publishers than the foot targets and, now and
-#: then, reach the IK or the gait one tick late; the tripod does not notice, the ripple's and
-#: the wave's speed-limited swings do (measured stack against reference, idle and loaded
-#: machine: ripple 0.2 .. 1.3 %, wave 0.4 .. 5.1 % with its apex 1.8 mm off; the IMU one tick
-#: late on every tick moves the wave's distance 4.5 %). Until the sensor messages are matched
-#: to their tick by stamp, the ripple and the wave are held to 10 % and 3 mm.
-DISTANCE_SPREAD_REL = {'tripod': DISTANCE_REL, 'ripple': 0.10, 'wave': 0.10}
-APEX_SPREAD_M = {'tripod': 0.001, 'ripple': 0.003, 'wave': 0.003}
 APEX_M = 0.001  # [m] mean swing apex
+#: The gait cycle [s] at which each pattern's walk can be reproduced (``None``: the ``/gait``
+#: default, :data:`~hexapod_ros.core.gait.params.DEFAULT_CYCLE_TIME`). At 1 s the ripple's
+#: and the wave's swings ask 6-9 rad/s of 3 rad/s servos, run at the speed limit and land
+#: late, and their walk becomes ill-conditioned: the reference itself, started 10-250 ms later
+#: from the same stand, walks up to 1.3 % (ripple) / 0.9 % (wave) further or shorter and
+#: turns up to 0.4 / 0.9 deg differently (:func:`start_sensitivity`; ``python -m
+#: hexapod_ros.tools.reproduce``), so the sub-micrometre difference of the standing robot at
+#: the command that the stack's start-up leaves (it is not the reference's) changes the walk
+#: by as much. At 1.5 s those start shifts move them by 0.06 % at most, and they are held to
+#: the same limits as the tripod.
+REPRODUCIBLE_CYCLE_TIME: dict[str, float | None] = {'tripod': None, 'ripple': 1.5, 'wave': 1.5}
 #: Recorded before the command [s]: the reference's standing height is measured over the last
 #: ``STAND_MEASURE`` of it.
 BEFORE = 1.0
@@ -77,11 +76,7 @@ class Comparison:
     @property
     def distance_limit(self) -> float:
         """The allowed distance error [m]: 1 % of the reference's, at least 1 mm."""
-        return self.distance_limit_for(DISTANCE_REL)
-
-    def distance_limit_for(self, relative: float) -> float:
-        """The allowed distance error [m] at ``relative`` of the reference's, at least 1 mm."""
-        return max(relative * abs(self.reference.distance), DISTANCE_ABS)
+        return max(DISTANCE_REL * abs(self.reference.distance), DISTANCE_ABS)
 
     @property
     def heading_error_deg(self) -> float:
@@ -93,27 +88,22 @@ class Comparison:
         """|stack - reference| of the mean swing apex [m]."""
         return abs(self.stack.apex_mean - self.reference.apex_mean)
 
-    def problems(self, heading_deg: float = HEADING_DEG,
-                 distance_rel: float = DISTANCE_REL, apex_m: float = APEX_M) -> list[str]:
-        """What lies outside the limits, in words (empty when the stack reproduces it).
-
-        :param heading_deg: the allowed heading error [deg] (a looser one for the gaits whose
-            heading is chaotic: see :data:`HEADING_SPREAD_DEG`).
-        :param distance_rel: the allowed distance error relative to the reference's (see
-            :data:`DISTANCE_SPREAD_REL`).
-        """
+    def problems(self) -> list[str]:
+        """What lies outside the reproduction limits, in words (empty when the stack reproduces
+        the reference): distance :data:`DISTANCE_REL` (at least :data:`DISTANCE_ABS`), heading
+        :data:`HEADING_DEG`, apex :data:`APEX_M`."""
         s, r = self.stack, self.reference
         out = []
-        limit = self.distance_limit_for(distance_rel)
+        limit = self.distance_limit
         if not self.distance_error <= limit:
             out.append(f'distance {s.distance:.4f} m vs reference {r.distance:.4f} m (allowed '
                        f'+- {limit * 1e3:.1f} mm)')
-        if not self.heading_error_deg <= heading_deg:
+        if not self.heading_error_deg <= HEADING_DEG:
             out.append(f'heading change {s.heading_change_deg:+.3f} deg vs reference '
-                       f'{r.heading_change_deg:+.3f} deg (allowed +- {heading_deg} deg)')
-        if not self.apex_error <= apex_m:
+                       f'{r.heading_change_deg:+.3f} deg (allowed +- {HEADING_DEG} deg)')
+        if not self.apex_error <= APEX_M:
             out.append(f'swing apex {s.apex_mean * 1e3:.2f} mm vs reference '
-                       f'{r.apex_mean * 1e3:.2f} mm (allowed +- {apex_m * 1e3:.0f} mm)')
+                       f'{r.apex_mean * 1e3:.2f} mm (allowed +- {APEX_M * 1e3:.0f} mm)')
         return out
 
     def summary(self) -> str:
@@ -124,17 +114,20 @@ class Comparison:
                 f'command at t = {self.t_command:.2f} s')
 
 
-def walk(probe, gait: str, motion: str, seconds: float, timeout: float | None = None
-         ) -> tuple[ref.ReferenceTrace, float]:
+def walk(probe, gait: str, motion: str, seconds: float, timeout: float | None = None,
+         cycle_time: float | None = None) -> tuple[ref.ReferenceTrace, float]:
     """Walk the running stack as :func:`~hexapod_ros.tools.reference.run_reference` does:
-    ``/teleop gait``, then ``motion`` for ``seconds`` of sim time after the tick the gait took
-    it up, then ``idle``. The robot must stand still before (it does after the start-up ramp).
+    ``/teleop gait`` (and ``/gait cycle_time`` when given [s]; it is left set), then ``motion``
+    for ``seconds`` of sim time after the tick the gait took it up, then ``idle``. The robot
+    must stand still before (it does after the start-up ramp).
 
     :returns: the recorded trace (from :data:`BEFORE` seconds before the command) and
         ``t_command`` [s].
     :raises TimeoutError: the walk did not start, or the recording has gaps.
     """
     probe.set_or_raise(names.TELEOP_NODE, 'gait', gait)
+    if cycle_time is not None:
+        probe.set_or_raise(names.GAIT_NODE, 'cycle_time', float(cycle_time))
     probe.wait_sim(0.2)
     t_set = probe.wait_sim(0.0)
     probe.set_or_raise(names.TELEOP_NODE, 'motion', motion)
@@ -187,30 +180,135 @@ def stack_trace(probe, t0: float, t1: float) -> ref.ReferenceTrace:
         tau=tau, demand=tau.copy())
 
 
-def measure_walk(trace: ref.ReferenceTrace, gait: str, motion: str, t_command: float
-                 ) -> ref.ReferenceMetrics:
-    """The reference's figures for a recorded walk of the stack (the ``/gait`` defaults)."""
+def measure_walk(trace: ref.ReferenceTrace, gait: str, motion: str, t_command: float,
+                 cycle_time: float | None = None) -> ref.ReferenceMetrics:
+    """The reference's figures for a recorded walk of the stack (the ``/gait`` defaults, and
+    ``cycle_time`` [s] when given)."""
     geometry = default_geometry()
     kin = Kinematics(geometry)
-    engine = GaitEngine(kin.neutral_feet(DEFAULT_STANCE_RADIUS), pattern=gait)
+    timing = {} if cycle_time is None else {'cycle_time': float(cycle_time)}
+    engine = GaitEngine(kin.neutral_feet(DEFAULT_STANCE_RADIUS), pattern=gait, **timing)
     return ref.measure(trace, kin, engine, geometry.effort.reshape(-1),
                        geometry.velocity.reshape(-1), t_command=t_command, motion=motion,
                        speed=1.0)
 
 
 def reference_for(gait: str, motion: str, seconds: float, t_command: float,
-                  gains: str = 'paper') -> ref.ReferenceMetrics:
+                  gains: str = 'paper', cycle_time: float | None = None
+                  ) -> ref.ReferenceMetrics:
     """The reference run of the same walk, its command on the same tick."""
     tick = 1.0 / ref.DEFAULT_CLOCK_RATE
     stand = round(t_command / tick) * tick
     if not math.isclose(stand, t_command, abs_tol=1e-6):
         raise ValueError(f't_command {t_command} s is not on a tick')
-    return ref.run_reference(gait, motion, seconds, gains, stand_seconds=stand).metrics
+    return ref.run_reference(gait, motion, seconds, gains, stand_seconds=stand,
+                             cycle_time=cycle_time).metrics
 
 
-def compare(probe, gait: str, motion: str, seconds: float, gains: str = 'paper'
-            ) -> Comparison:
-    """:func:`walk` on the running stack, measured, against :func:`reference_for` it."""
-    trace, t_command = walk(probe, gait, motion, seconds)
-    stack = measure_walk(trace, gait, motion, t_command)
-    return Comparison(stack, reference_for(gait, motion, seconds, t_command, gains), t_command)
+def compare(probe, gait: str, motion: str, seconds: float, gains: str = 'paper',
+            cycle_time: float | None = None) -> Comparison:
+    """:func:`walk` on the running stack, measured, against :func:`reference_for` it
+    (``cycle_time`` [s]: set on ``/gait`` and given to the reference; ``None``: the default)."""
+    trace, t_command = walk(probe, gait, motion, seconds, cycle_time=cycle_time)
+    stack = measure_walk(trace, gait, motion, t_command, cycle_time)
+    return Comparison(stack, reference_for(gait, motion, seconds, t_command, gains, cycle_time),
+                      t_command)
+
+
+#: The later starts :func:`start_sensitivity` tries, after :data:`SENSITIVITY_STAND` [s].
+START_SHIFTS = (0.01, 0.02, 0.25)
+SENSITIVITY_STAND = 3.0  # [s]
+
+
+@dataclass(frozen=True)
+class StartSensitivity:
+    """How much one walk of the reference moves when it starts a little later.
+
+    :param gait, cycle_time: the walk (``cycle_time`` [s]; ``None``: the default).
+    :param runs: the reference's figures for each stand time (:data:`SENSITIVITY_STAND` plus
+        each of :data:`START_SHIFTS`), in that order.
+    """
+
+    gait: str
+    cycle_time: float | None
+    runs: tuple[ref.ReferenceMetrics, ...]
+
+    def _spread(self, values) -> float:
+        return float(np.ptp(np.asarray(values, float)))
+
+    @property
+    def distance_spread(self) -> float:
+        """Largest minus smallest distance, relative to the smallest."""
+        d = [r.distance for r in self.runs]
+        return self._spread(d) / min(d)
+
+    @property
+    def heading_spread_deg(self) -> float:
+        """Largest minus smallest heading change [deg]."""
+        return self._spread([r.heading_change_deg for r in self.runs])
+
+    @property
+    def apex_spread(self) -> float:
+        """Largest minus smallest mean swing apex [m]."""
+        return self._spread([r.apex_mean for r in self.runs])
+
+    @property
+    def within_limits(self) -> bool:
+        """The spread is inside the reproduction limits (so a stack can be held to them)."""
+        return (self.distance_spread <= DISTANCE_REL and self.heading_spread_deg <= HEADING_DEG
+                and self.apex_spread <= APEX_M)
+
+
+def start_sensitivity(gait: str, cycle_time: float | None = None, seconds: float = 8.0,
+                      shifts: tuple[float, ...] = START_SHIFTS) -> StartSensitivity:
+    """The reference's forward walk of ``gait`` for ``seconds`` [s], started after
+    :data:`SENSITIVITY_STAND` s of standing and after each ``shifts`` [s] more: what a small
+    difference of the standing robot at the command does to the walk (deterministic)."""
+    runs = tuple(
+        ref.run_reference(gait, 'forward', seconds, stand_seconds=SENSITIVITY_STAND + shift,
+                          cycle_time=cycle_time).metrics
+        for shift in (0.0, *shifts))
+    return StartSensitivity(gait, cycle_time, runs)
+
+
+def sensitivity_markdown(rows: list[StartSensitivity]) -> str:
+    """The table :func:`main` writes."""
+    starts = ', '.join(f'{SENSITIVITY_STAND + s:g}' for s in (0.0, *START_SHIFTS))
+    lines = [
+        'Written by `python -m hexapod_ros.tools.reproduce --markdown FILE` (hexapod_reference, '
+        f'forward, 8 s, paper gains, the command after {starts} s of standing; spread = '
+        'largest minus smallest):', '',
+        '| gait | cycle_time [s] | distance [m] | distance spread | heading spread [deg] | '
+        'apex spread [mm] | within the reproduction limits |',
+        '| --- | --- | --- | --- | --- | --- | --- |']
+    for r in rows:
+        d = [m.distance for m in r.runs]
+        cycle = r.cycle_time if r.cycle_time is not None else DEFAULT_CYCLE_TIME
+        lines.append(
+            f'| {r.gait} | {cycle:g} | {min(d):.4f} .. {max(d):.4f} | '
+            f'{r.distance_spread * 100:.2f} % | {r.heading_spread_deg:.2f} | '
+            f'{r.apex_spread * 1e3:.2f} | {"yes" if r.within_limits else "no"} |')
+    return '\n'.join(lines) + '\n'
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m hexapod_ros.tools.reproduce``: the start sensitivity of every gait at the
+    default cycle and at :data:`REPRODUCIBLE_CYCLE_TIME`."""
+    parser = argparse.ArgumentParser(description=(
+        'How much the reference walk of each gait moves when it starts 10-250 ms later: '
+        'which walks a stack can reproduce to the limits (1 %, 0.5 deg, 1 mm).'))
+    parser.add_argument('--markdown', type=Path, help='also write the table to this file')
+    args = parser.parse_args(argv)
+    rows = []
+    for gait in GAIT_PATTERNS:
+        cycles = {None, REPRODUCIBLE_CYCLE_TIME[gait]}
+        rows += [start_sensitivity(gait, c) for c in sorted(cycles, key=lambda c: c or 0)]
+    text = sensitivity_markdown(rows)
+    print(text, end='')
+    if args.markdown is not None:
+        args.markdown.write_text(text)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
