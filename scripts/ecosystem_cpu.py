@@ -33,7 +33,7 @@ import numpy as np
 import yaml
 
 from hexapod_ros import names
-from hexapod_ros.tools.harness import FASTEST, running_stack
+from hexapod_ros.tools.harness import FASTEST, running_stack, stop_processes
 
 
 def cpu_seconds(pid: int) -> float:
@@ -141,14 +141,7 @@ def main() -> None:
             stop.set()
             if client is not None:
                 client.join()
-            for p in procs.values():
-                p.send_signal(signal.SIGINT)
-            for p in procs.values():
-                try:
-                    p.wait(timeout=60)
-                except subprocess.TimeoutExpired:
-                    p.kill()
-                    p.wait(timeout=5)
+            stop_processes(procs.values(), signal.SIGINT, grace=60.0, kill_wait=5.0)
     wall = w1 - w0
     print(f'CPU over {wall:.1f} s walking (% of one core), load average '
           f'{os.getloadavg()[0]:.1f}:')

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import asyncio
 import re
-import signal
 import subprocess
 import sys
 import threading
@@ -30,7 +29,7 @@ from test_recorder_node import EXPECTED_TYPES, RATE_TOLERANCE, _read
 
 from hexapod_ros import names
 from hexapod_ros.launch_plan import config_file, node_sections
-from hexapod_ros.tools.harness import Probe, init_ros
+from hexapod_ros.tools.harness import Probe, init_ros, stop_processes
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
 
@@ -80,12 +79,7 @@ def run(tmp_path_factory):
         control_rate = probe.get_param(names.SIM_NODE, 'control_rate')
     finally:
         probe.destroy_node()
-        proc.send_signal(signal.SIGTERM)
-        try:
-            rc = proc.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            rc = proc.wait(timeout=5)
+        rc = stop_processes([proc], grace=60.0, kill_wait=5.0)[0]  # SIGTERM, then SIGKILL
     return {'rc': rc, 'log': err.read_text(errors='replace'), 'bag_dir': bag_dir,
             'channels': channels, 'got': got, 'live': live, 'kp': kp,
             'control_rate': control_rate}

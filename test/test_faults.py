@@ -41,6 +41,7 @@ from hexapod_ros.nodes import gait_node, sim_node
 from hexapod_ros.nodes.params import defaults
 from hexapod_ros.ros_env import localhost_only
 from hexapod_ros.tools.benchmark import DiagnosticsLog
+from hexapod_ros.tools.harness import stop_processes
 
 pytestmark = [
     pytest.mark.ros,
@@ -133,13 +134,7 @@ def test_bringup_respawn_restarts_a_killed_node(tmp_path):
         executor.remove_node(node)
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGTERM)
-            try:
-                proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=10)
+        stop_processes([proc])  # SIGTERM, 30 s, then SIGKILL
     assert proc.returncode == 0, (
         f'hexapod_bringup should stop cleanly on SIGTERM, exit {proc.returncode}'
     )

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import re
-import signal
 import subprocess
 import sys
 
@@ -21,7 +20,7 @@ from conftest import assert_upright, set_ok
 from hexapod_ros import names, registry
 from hexapod_ros.launch_plan import NODE_FLAG
 from hexapod_ros.nodes.single_process import node_class, node_groups
-from hexapod_ros.tools.harness import ALL_NODES, Probe, init_ros
+from hexapod_ros.tools.harness import ALL_NODES, Probe, init_ros, stop_processes
 
 
 def test_the_command_line_is_split_per_node() -> None:
@@ -84,13 +83,7 @@ def test_bringup_single_process_walks_and_stops_on_sigterm(tmp_path) -> None:
         assert proc.poll() is None and os.path.exists(f'/proc/{pid}'), 'still running'
     finally:
         probe.destroy_node()
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGTERM)
-            try:
-                proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=10)
+        stop_processes([proc])  # SIGTERM, 30 s, then SIGKILL
     assert proc.returncode == 0, (
         f'hexapod_bringup --single-process should stop cleanly on SIGTERM, exit '
         f'{proc.returncode}:\n{err.read_text()[-3000:]}')

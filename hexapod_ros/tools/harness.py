@@ -64,6 +64,31 @@ def _stamp(msg_stamp) -> float:
     return msg_stamp.sec + msg_stamp.nanosec * 1e-9
 
 
+def stop_processes(procs: Iterable[subprocess.Popen], sig: int = signal.SIGTERM,
+                   grace: float = 30.0, kill_wait: float = 10.0) -> list[int | None]:
+    """Stop child processes: ``sig`` to each one still running, then up to ``grace`` s (one
+    deadline for all) for them to exit, then SIGKILL to any left and ``kill_wait`` s more.
+
+    :param procs: the processes (started by this process, signalled by their PID).
+    :param sig: the stop signal (SIGTERM, or SIGINT as Ctrl-C).
+    :param grace: wall time all of them get to exit after ``sig`` [s].
+    :param kill_wait: wall time each one killed gets to be reaped [s].
+    :returns: each process's exit code, in order (negative: ended by that signal).
+    """
+    procs = list(procs)
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(sig)
+    deadline = time.monotonic() + grace
+    for p in procs:
+        try:
+            p.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait(timeout=kill_wait)
+    return [p.returncode for p in procs]
+
+
 class Stack:
     """The five nodes as child processes; stopped (by PID) on :meth:`stop` or on exit.
 
@@ -155,16 +180,8 @@ class Stack:
             p.wait(timeout=10)
 
     def stop(self) -> None:
-        for p in self.procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + 10
-        for p in self.procs.values():
-            try:
-                p.wait(timeout=max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait(timeout=5)
+        """SIGINT to every node, 10 s for all to end, then SIGKILL (:func:`stop_processes`)."""
+        stop_processes(self.procs.values(), signal.SIGINT, grace=10.0, kill_wait=5.0)
 
     def __enter__(self) -> Stack:
         self.start()
