@@ -74,10 +74,12 @@ from hexapod_ros.core.stance import standing_angles
 from hexapod_ros.sim.model import build_model
 from hexapod_ros.sim.simulation import Simulation
 from hexapod_ros.sim.terrain import Terrain
+from hexapod_ros.tools import course_report
 from hexapod_ros.tools import report as rep
 from hexapod_ros.tools.chain import Chain
 from hexapod_ros.tools.criteria import FALL_HEIGHT, FALL_TILT_DEG, fallen, tilt_deg
 from hexapod_ros.tools.reference import SimulationDiverged, resolve_gains
+from hexapod_ros.tools.table_format import markdown_row, markdown_table
 
 PROG = 'hexapod_course'
 
@@ -434,20 +436,14 @@ def print_flat_study(gains: str, load_compensation: bool) -> None:
 
 
 # --------------------------------------------------------------------------- command line
-def _fmt(r: CourseResult, flat: float) -> str:
-    m = r.metrics
-    ratio = m.section_speed / flat if math.isfinite(flat) and flat > 0 else math.nan
-    support = ' '.join(f'{100 * s:.0f}' for s in m.support_share[3:])
-    return (f'{r.settings["terrain"]:<6} {r.settings["abilities"]:<4} '
-            f'{"yes" if m.crossed else "NO":<7} {m.distance:6.2f} '
-            f'{m.section_speed:6.3f} {100 * ratio:5.0f} % {m.falls:5d} '
-            f'{m.tilt_p95_deg:6.2f} {m.tilt_max_deg:6.2f} '
-            f'{1e3 * m.height_mean:6.1f} {1e3 * m.height_min:6.1f} {1e3 * m.height_max:6.1f} '
-            f'{1e3 * m.slip_p95:5.1f} {1e3 * m.slip_max:5.1f} {m.support_min:3d}  {support}')
+def _row(r: CourseResult, flat: float) -> str:
+    """The line printed for run ``r``: its ``summary.md`` row (the terrain, then
+    :func:`hexapod_ros.tools.course_report.row_cells`)."""
+    return markdown_row([r.settings['terrain'], *course_report.row_cells(r, flat)])
 
 
-HEADER = ('course abil crossed dist m  speed flat% falls tiltp95 tiltmax  h mean  h min  h max '
-          'slip95 slipmx min  %3/4/5/6 down')
+#: The lines printed before the first run's: the head of ``summary.md``'s table.
+HEADER = markdown_table(('terrain', *course_report.COLUMNS), [])
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -506,16 +502,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                                keep_trace=args.out is not None)
                 runs.append((r, flat_speed(flats[label], terrain)))
                 if not args.json:
-                    print(_fmt(r, runs[-1][1]) if len(runs) > 1 else HEADER + '\n'
-                          + _fmt(r, runs[-1][1]), flush=True)
+                    print(_row(r, runs[-1][1]) if len(runs) > 1 else HEADER + '\n'
+                          + _row(r, runs[-1][1]), flush=True)
     except (ValueError, FileNotFoundError, SimulationDiverged) as exc:
         print(f'{PROG}: {exc}', file=sys.stderr)
         return 2
     if args.json:
         print(json.dumps([{**r.as_dict(), 'flat_section_speed': f} for r, f in runs], indent=2))
     if args.out is not None:
-        from hexapod_ros.tools import course_report
-
         command = shlex.join([PROG, *(sys.argv[1:] if argv is None else argv)])
         course_report.write(args.out, runs, flats, render=args.render, command=command)
         print(f'{PROG}: wrote {args.out}/report.md, report.json, plots and frames')

@@ -24,6 +24,7 @@ import numpy as np
 
 from hexapod_ros.sim.terrain import Terrain
 from hexapod_ros.tools.criteria import tilt_deg
+from hexapod_ros.tools.table_format import markdown_table
 
 #: Replay frames per second of sim time, and the frame shown per terrain (fraction of the
 #: section: on the up slope, mid-field, at the step's edge).
@@ -31,21 +32,39 @@ REPLAY_FPS = 5.0
 FRAME_AT = {'ramp': 0.22, 'rough': 0.45, 'step': 0.3}
 
 
-def _row(r, flat: float) -> str:
+#: The columns of a course row (:func:`row_cells`), after the terrain in ``summary.md`` and in
+#: what ``hexapod_course`` prints.
+COLUMNS = ('abilities', 'distance [m]', 'crossed', 'speed over the section [m/s] (of flat)',
+           'falls', 'tilt p95 [deg]', 'tilt max [deg]',
+           'height over ground [mm] mean (min .. max)', 'slip p95 / max [mm]',
+           'fewest feet down', 'ticks with 2 / 3 / 4 / 5 / 6 feet down [%]')
+
+
+def row_cells(r, flat: float) -> list[str]:
+    """The cells of one run under :data:`COLUMNS`: the figures of ``r`` (a ``CourseResult``)
+    as text, distances in m, heights and slips in mm, tilts in deg; ``flat``: the flat-ground
+    speed over the same section [m/s] (the speed's share of it in brackets; NaN: unknown)."""
     m = r.metrics
     ratio = m.section_speed / flat if math.isfinite(flat) and flat > 0 else math.nan
-    down = ' / '.join(f'{100 * s:.0f}' for s in m.support_share[2:])
-    return (f'| {r.settings["abilities"]} | {m.distance:.2f} | {"yes" if m.crossed else "no"} | '
-            f'{m.section_speed:.3f} ({100 * ratio:.0f} %) | {m.falls} | {m.tilt_p95_deg:.2f} | '
-            f'{m.tilt_max_deg:.2f} | {1e3 * m.height_mean:.0f} ({1e3 * m.height_min:.0f} .. '
-            f'{1e3 * m.height_max:.0f}) | {1e3 * m.slip_p95:.1f} / {1e3 * m.slip_max:.1f} | '
-            f'{m.support_min} | {down} |')
+    return [
+        str(r.settings['abilities']),
+        f'{m.distance:.2f}',
+        'yes' if m.crossed else 'no',
+        f'{m.section_speed:.3f} ({100 * ratio:.0f} %)',
+        str(m.falls),
+        f'{m.tilt_p95_deg:.2f}',
+        f'{m.tilt_max_deg:.2f}',
+        f'{1e3 * m.height_mean:.0f} ({1e3 * m.height_min:.0f} .. {1e3 * m.height_max:.0f})',
+        f'{1e3 * m.slip_p95:.1f} / {1e3 * m.slip_max:.1f}',
+        str(m.support_min),
+        ' / '.join(f'{100 * s:.0f}' for s in m.support_share[2:]),
+    ]
 
 
-HEADER = ('| abilities | distance [m] | crossed | speed over the section [m/s] (of flat) | '
-          'falls | tilt p95 [deg] | tilt max [deg] | height over ground [mm] mean (min .. max) '
-          '| slip p95 / max [mm] | fewest feet down | ticks with 2 / 3 / 4 / 5 / 6 feet down '
-          '[%] |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
+def goal_table(runs, title: str = 'goal') -> str:
+    """The markdown table of :func:`goals` (``title``: the first column's)."""
+    return markdown_table([title, 'measured', 'met'],
+                          [[g, v, 'yes' if ok else 'NO'] for g, v, ok in goals(runs)])
 
 
 def goals(runs) -> list[tuple[str, str, bool]]:
@@ -90,20 +109,18 @@ def write(out: str | Path, runs, flats: dict, render: bool = True, command: str 
     ]
     for kind in kinds:
         lines += [f'## {Terrain(kind).describe() if kind else kind}', '',
-                  *([f'`{command}`', ''] if command else []), HEADER]
-        lines += [_row(r, f) for r, f in runs if r.settings['terrain'] == kind]
+                  *([f'`{command}`', ''] if command else []),
+                  markdown_table(COLUMNS, [row_cells(r, f) for r, f in runs
+                                           if r.settings['terrain'] == kind])]
         lines += ['', f'![tilt and height on {kind}](course_{kind}.png)', '']
-    lines += ['## Goals (abilities on)', '', '| goal | measured | met |', '| --- | --- | --- |']
-    lines += [f'| {g} | {v} | {"yes" if ok else "NO"} |' for g, v, ok in goals(runs)]
+    lines += ['## Goals (abilities on)', '', goal_table(runs)]
     (out / 'report.md').write_text('\n'.join(lines) + '\n')
-    header = HEADER.replace('| abilities |', '| terrain | abilities |', 1).replace(
-        '\n| --- |', '\n| --- | --- |', 1)
     summary = [f'Written by `{command}` (core only, deterministic; tripod, {s0["gains"]} gains, '
                f'load compensation {"on" if s0["load_compensation"] else "off"}; plots and '
-               'per-terrain tables in its `report.md`):' if command else '', '', header]
-    summary += [f'| {r.settings["terrain"]} ' + _row(r, f) for r, f in runs]
-    summary += ['', '| goal (abilities on) | measured | met |', '| --- | --- | --- |']
-    summary += [f'| {g} | {v} | {"yes" if ok else "NO"} |' for g, v, ok in goals(runs)]
+               'per-terrain tables in its `report.md`):' if command else '', '',
+               markdown_table(('terrain', *COLUMNS),
+                              [[r.settings['terrain'], *row_cells(r, f)] for r, f in runs]),
+               '', goal_table(runs, 'goal (abilities on)')]
     (out / 'summary.md').write_text('\n'.join(summary) + '\n')
     doc = {
         'runs': [{**r.as_dict(), 'flat_section_speed': f} for r, f in runs],

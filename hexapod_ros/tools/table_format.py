@@ -1,9 +1,10 @@
 """Tables as text: GitHub markdown and fixed-width columns for a terminal, one formatter each.
 
 Every table the tools print or write (the demo's report, ``hexapod_benchmark``,
-``scripts/soak.py``) goes through :func:`markdown_table` or :func:`format_table`. A cell given as
-a string is written as it is; a float gets three decimals (``n/a`` for NaN, three significant
-digits when it is very large or very small); anything else is ``str()``-ed.
+``scripts/soak.py``, ``hexapod_course``) goes through :func:`markdown_table` (or, a row at a
+time as it is measured, :func:`markdown_row`) or :func:`format_table`. A cell given as a string
+is written as it is; a float gets three decimals (``n/a`` for NaN, three significant digits
+when it is very large or very small); anything else is ``str()``-ed.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-__all__ = ['cell', 'format_table', 'markdown_table']
+__all__ = ['cell', 'format_table', 'markdown_row', 'markdown_table']
 
 
 def cell(value: object) -> str:
@@ -37,9 +38,12 @@ def markdown_table(
     :param right: indices of the columns aligned right (numbers), the others left.
     """
     rule = ['---:' if i in right else '---' for i in range(len(headers))]
-    lines = ['| ' + ' | '.join(headers) + ' |', '| ' + ' | '.join(rule) + ' |']
-    lines += ['| ' + ' | '.join(cell(c) for c in r) + ' |' for r in rows]
-    return '\n'.join(lines)
+    return '\n'.join(markdown_row(r) for r in (headers, rule, *rows))
+
+
+def markdown_row(cells: Sequence[object]) -> str:
+    """One line of a GitHub markdown table: ``| a | b |`` (:func:`cell` turns each into text)."""
+    return '| ' + ' | '.join(cell(c) for c in cells) + ' |'
 
 
 def format_table(headers: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
