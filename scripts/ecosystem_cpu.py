@@ -18,10 +18,8 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -33,6 +31,7 @@ import numpy as np
 import yaml
 
 from hexapod_ros import names
+from hexapod_ros.interop import foxglove_client as fox
 from hexapod_ros.tools.harness import FASTEST, running_stack, stop_processes
 
 
@@ -41,37 +40,18 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
-
-
 async def foxglove_client(port: int, stop: threading.Event, counts: dict) -> None:
-    import websockets
+    """Subscribe every channel of the Foxglove node and count the messages until ``stop``."""
+    try:
+        ws = await fox.connect(port, lambda: not stop.is_set())
+    except ConnectionError:
+        return
 
-    while True:
-        try:
-            ws = await websockets.connect(f'ws://127.0.0.1:{port}',
-                                          subprotocols=['foxglove.sdk.v1'], max_size=None)
-            break
-        except (OSError, websockets.exceptions.InvalidHandshake):
-            if stop.is_set():
-                return
-            await asyncio.sleep(0.5)
+    def count(_channel: dict, _log_time: int, _payload: bytes) -> None:
+        counts['messages'] = counts.get('messages', 0) + 1
+
     async with ws:
-        while not stop.is_set():
-            try:
-                frame = await asyncio.wait_for(ws.recv(), timeout=0.5)
-            except asyncio.TimeoutError:
-                continue
-            if isinstance(frame, str):
-                msg = json.loads(frame)
-                if msg['op'] == 'advertise':
-                    await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
-                        {'id': c['id'], 'channelId': c['id']} for c in msg['channels']]}))
-            else:
-                counts['messages'] = counts.get('messages', 0) + 1
+        await fox.watch(ws, stop.is_set, count)
 
 
 def stamped_times(bag: Path, topics: tuple[str, ...]) -> dict[str, np.ndarray]:
@@ -99,7 +79,7 @@ def main() -> None:
                     '1: fixed message rates)')
     args = ap.parse_args()
     out = Path(tempfile.mkdtemp(prefix='hexapod_cpu_'))
-    port = free_port()
+    port = fox.free_port()
     with running_stack(('odom', 'clock'), log_dir=out / 'logs',
                        real_time_factor=args.real_time_factor) as (stack, probe):
         procs = {

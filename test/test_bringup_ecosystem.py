@@ -24,10 +24,11 @@ import time
 import numpy as np
 import pytest
 import yaml
-from test_foxglove_node import _base, _free_port, _listen, _spin_until
+from test_foxglove_node import _base, _listen, _spin_until
 from test_recorder_node import EXPECTED_TYPES, RATE_TOLERANCE, _read
 
 from hexapod_ros import names
+from hexapod_ros.interop import foxglove_client as fox
 from hexapod_ros.launch_plan import config_file, node_sections
 from hexapod_ros.tools.harness import Probe, init_ros, stop_processes
 
@@ -47,7 +48,7 @@ def _recorder_subscribed(probe) -> bool:
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp('bringup_eco')
     bag_dir = out / 'walk_bag'
-    port = _free_port()
+    port = fox.free_port()
     init_ros()
     err = out / 'bringup.err'
     with open(err, 'wb') as f:

@@ -1,20 +1,17 @@
 """The Foxglove node serves the walking robot over the Foxglove WebSocket protocol.
 
 Real parts only: the five nodes over Fast DDS, the Foxglove node as a process (the
-``foxglove-sdk`` server), and a WebSocket client written with the ``websockets`` library that
-does what the Foxglove app does: negotiate the subprotocol, read the advertised channels,
-subscribe, and decode the binary message data with the advertised schemas (protobuf
-descriptors via ``protobuf``, ROS 2 CDR via ``mcap-ros2-support``, JSON).
+``foxglove-sdk`` server), and a WebSocket client (:mod:`hexapod_ros.interop.foxglove_client`,
+on the ``websockets`` library) that does what the Foxglove app does: negotiate the subprotocol,
+read the advertised channels, subscribe, and decode the binary message data with the
+advertised schemas (protobuf descriptors via ``protobuf``, ROS 2 CDR via
+``mcap-ros2-support``, JSON).
 """
 
 from __future__ import annotations
 
 import asyncio
-import base64
-import json
 import signal
-import socket
-import struct
 import subprocess
 import sys
 import threading
@@ -23,28 +20,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import websockets
-from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
-from mcap_ros2._dynamic import generate_dynamic
 
 from hexapod_ros import names
+from hexapod_ros.interop import foxglove_client as fox
 from hexapod_ros.tools.harness import running_stack
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
 
-SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
+SUBPROTOCOLS = fox.SUBPROTOCOLS
 COLLECT = 5.0  # [s] wall time the client listens while the robot walks
 FRAMES = '/hexapod/frames'
 ROBOT = '/hexapod/scene/robot'
 CONTACTS = '/hexapod/scene/contacts'
 TRACKING = '/hexapod/joint_tracking'
 URDF = '/robot_description'
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def _listening_addresses(port: int) -> set[str]:
@@ -58,72 +47,19 @@ def _listening_addresses(port: int) -> set[str]:
     return out
 
 
-class Decoders:
-    """Message decoders built from the advertised channel schemas."""
-
-    def __init__(self) -> None:
-        self._by_channel: dict[int, object] = {}
-
-    def add(self, channel: dict) -> None:
-        enc = channel.get('schemaEncoding')
-        if channel['encoding'] == 'protobuf':
-            fds = descriptor_pb2.FileDescriptorSet.FromString(
-                base64.b64decode(channel['schema']))
-            pool = descriptor_pool.DescriptorPool()
-            for f in fds.file:
-                pool.Add(f)
-            cls = message_factory.GetMessageClass(
-                pool.FindMessageTypeByName(channel['schemaName']))
-            self._by_channel[channel['id']] = cls.FromString
-        elif channel['encoding'] == 'cdr' and enc == 'ros2msg':
-            decoders = generate_dynamic(channel['schemaName'], channel['schema'])
-            self._by_channel[channel['id']] = decoders[channel['schemaName']]
-        elif channel['encoding'] == 'json':
-            self._by_channel[channel['id']] = lambda b: json.loads(b.decode())
-
-    def decode(self, channel_id: int, payload: bytes):
-        return self._by_channel[channel_id](payload)
-
-
 async def _listen(port: int, seconds: float, deadline: float):
     """Connect (retrying until ``deadline``, monotonic), subscribe every channel, and collect
     decoded messages for ``seconds``: (subprotocol, channels by topic, messages by topic)."""
-    while True:
-        try:
-            ws = await websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=SUBPROTOCOLS,
-                                          max_size=None, open_timeout=10)
-            break
-        except (OSError, websockets.exceptions.InvalidHandshake):
-            if time.monotonic() > deadline:
-                raise
-            await asyncio.sleep(0.5)
-    decoders = Decoders()
-    channels: dict[str, dict] = {}
-    by_sub: dict[int, dict] = {}
+    ws = await fox.connect(port, lambda: time.monotonic() <= deadline)
+    decoders = fox.Decoders()
     got: dict[str, list] = {}
+
+    def on_message(ch: dict, log_time: int, payload: bytes) -> None:
+        got.setdefault(ch['topic'], []).append((log_time, decoders.decode(ch, payload)))
+
     async with ws:
         end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            try:
-                frame = await asyncio.wait_for(ws.recv(), timeout=0.5)
-            except asyncio.TimeoutError:
-                continue
-            if isinstance(frame, str):
-                msg = json.loads(frame)
-                if msg['op'] == 'advertise':
-                    subs = []
-                    for ch in msg['channels']:
-                        channels[ch['topic']] = ch
-                        decoders.add(ch)
-                        sub_id = len(by_sub) + 1
-                        by_sub[sub_id] = ch
-                        subs.append({'id': sub_id, 'channelId': ch['id']})
-                    await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': subs}))
-            elif frame[0] == 0x01:  # message data: u32 subscription, u64 log time, payload
-                sub_id, log_time = struct.unpack_from('<IQ', frame, 1)
-                ch = by_sub[sub_id]
-                got.setdefault(ch['topic'], []).append(
-                    (log_time, decoders.decode(ch['id'], frame[13:])))
+        channels = await fox.watch(ws, lambda: time.monotonic() >= end, on_message)
         return ws.subprotocol, channels, got
 
 
@@ -135,7 +71,7 @@ def _spin_until(probe, stop: list) -> None:
 @pytest.fixture(scope='module')
 def session(tmp_path_factory):
     out = tmp_path_factory.mktemp('fox')
-    port = _free_port()
+    port = fox.free_port()
     with running_stack(('odom', 'clock'), log_dir=out) as (stack, probe):
         log = open(out / 'foxglove.log', 'wb')
         node = subprocess.Popen(

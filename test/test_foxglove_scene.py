@@ -8,21 +8,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 
 from hexapod_ros import names
 from hexapod_ros.interop import foxglove_scene as scene
+from hexapod_ros.interop.foxglove_client import protobuf_decoder
 from hexapod_ros.interop.link_frames import LinkFrames
 
 
 def decoded(msg):
     """The protobuf message of a foxglove SDK message, decoded with its own schema."""
     schema = type(msg).get_schema()
-    pool = descriptor_pool.DescriptorPool()
-    for f in descriptor_pb2.FileDescriptorSet.FromString(schema.data).file:
-        pool.Add(f)
-    cls = message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
-    return cls.FromString(msg.encode())
+    return protobuf_decoder(schema.name, schema.data)(msg.encode())
 
 
 @pytest.fixture(scope='module')

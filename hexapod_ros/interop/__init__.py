@@ -9,5 +9,7 @@ Pure Python (no rclpy) helpers that the recorder and Foxglove nodes wrap:
   read from the expanded xacro (the one source of the robot's numbers).
 - :mod:`.foxglove_scene`: Foxglove messages (frame transforms, the robot's links as scene
   primitives, contact-force arrows, the body path) from those arrays.
+- :mod:`.foxglove_client`: the viewer's side (connect, subscribe every channel, decode with the
+  advertised schemas), for the tests and scripts; needs the test extras.
 - :mod:`.tf`: the ``odom`` -> ``base_link`` TF message, where ``tf2_msgs`` is installed.
 """
