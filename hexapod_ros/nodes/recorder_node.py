@@ -39,24 +39,18 @@ process that was killed (SIGKILL) has no index and no ``metadata.yaml``.
 from __future__ import annotations
 
 import importlib
-import signal
-import sys
 import time
 from collections.abc import Sequence
 from datetime import datetime
 from pathlib import Path
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
-from rclpy.task import Future
 
 from hexapod_ros import names
 from hexapod_ros.interop.bag import BagRecorder, cdr_stamp_ns, offered_qos_of
 from hexapod_ros.nodes.params import ParamSpec, declare
-from hexapod_ros.nodes.runner import drain, make_executor, with_clock_remap
+from hexapod_ros.nodes.runner import run
 
 NODE_NAME = names.RECORDER_NODE
 POLL_PERIOD = 0.5  # [s] between looks for topics that have not appeared yet
@@ -163,9 +157,11 @@ class RecorderNode(Node):
             cls, topic, lambda data, t=topic: self._on_message(t, data), qos, raw=True)
         self.get_logger().debug(f'recording {topic} ({type_name})')
 
-    def stop_discovery(self) -> None:
-        """Subscribe no further topics (before draining and closing)."""
+    def begin_drain(self) -> float:
+        """Subscribe no further topics (before draining and closing); drain for at most
+        :data:`DRAIN_TIME` s (:class:`hexapod_ros.nodes.runner.Draining`)."""
         self.destroy_timer(self._poll_timer)
+        return DRAIN_TIME
 
     # -- writing ------------------------------------------------------------------------
     def _on_message(self, topic: str, data: bytes) -> None:
@@ -209,44 +205,11 @@ class RecorderNode(Node):
 def main(args=None) -> None:
     """Spin until SIGINT / SIGTERM, drain what was delivered, close the bag.
 
-    The signals are handled here (not by rclpy, which would shut the context down at once and
-    drop the messages already queued for this node). The executor is the runner's
-    (:func:`hexapod_ros.nodes.runner.make_executor`: the ``EventsExecutor``), each wake-up
-    followed by every other ready event (:func:`hexapod_ros.nodes.runner.drain`).
+    The signals are handled by the runner (:func:`hexapod_ros.nodes.runner.run` with
+    ``drain_on_stop``), not by rclpy, which would shut the context down at once and drop the
+    messages already queued for this node; its executor and loop are every node's.
     """
-    rclpy.init(args=with_clock_remap(sys.argv if args is None else args),
-               signal_handler_options=SignalHandlerOptions.NO)
-    stop: list[int] = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, _frame: stop.append(signum))
-    node = executor = None
-    never = Future()
-    try:
-        node = RecorderNode()
-        executor = make_executor()
-        executor.add_node(node)
-        while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-            drain(executor, never)
-        node.stop_discovery()
-        end = time.monotonic() + DRAIN_TIME
-        while rclpy.ok() and time.monotonic() < end:
-            before = node.received
-            executor.spin_once(timeout_sec=0.05)
-            drain(executor, never)
-            if node.received == before:
-                break  # nothing more was waiting
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.close()
-            if executor is not None:
-                executor.remove_node(node)
-            node.destroy_node()
-        if executor is not None:
-            executor.shutdown()
-        rclpy.try_shutdown()
+    run(RecorderNode, args, drain_on_stop=True)
 
 
 if __name__ == '__main__':

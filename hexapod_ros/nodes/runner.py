@@ -20,6 +20,12 @@ long the executor may wait for events before it must be called again [s]; the ex
 earlier for any event (a command arriving). So there is no sleep inside a spin and no busy wait.
 Nodes without ``advance`` only react to their messages and timers.
 
+A node that must handle what DDS already delivered before it closes (the recorder:
+:class:`Draining`) is run with ``drain_on_stop=True``: then this module, not rclpy, handles
+SIGINT and SIGTERM. The signal ends :func:`spin` (checked every :data:`STOP_POLL` s at the
+latest) with the context still up, :func:`finish_draining` spins until nothing new arrives
+(at most the time the node asks for), and the nodes are closed and destroyed as always.
+
 Namespaces: topic names are relative, so ``--ros-args -r __ns:=/hex1`` moves a node's topics
 under ``/hex1``; but rclpy's time source (``use_sim_time``) subscribes the absolute ``/clock``.
 :func:`with_clock_remap` adds ``-r /clock:=/hex1/clock`` to such a command line (unless it
@@ -31,6 +37,7 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -41,6 +48,7 @@ from rclpy.context import Context
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 #: Environment variable that picks the executor: ``events`` (default) or ``single``.
@@ -49,6 +57,10 @@ EXECUTORS = ('events', 'single')
 #: Longest wait of one ``spin_once`` when no driven node asks for less [s]: how quickly a
 #: shutdown that reached no executor wake-up is noticed.
 IDLE_TIMEOUT = 1.0
+#: Longest wait of one ``spin_once`` with ``drain_on_stop``: how soon a stop signal is seen [s].
+STOP_POLL = 0.1
+#: Longest wait for one more message while draining [s] (none within it: draining is done).
+DRAIN_POLL = 0.05
 
 
 @runtime_checkable
@@ -57,6 +69,19 @@ class Driven(Protocol):
 
     def advance(self) -> float:
         """Do what is due now; return how long to wait for events before the next call [s]."""
+
+
+@runtime_checkable
+class Draining(Protocol):
+    """A node that, asked to stop, first handles what DDS already delivered to it (the recorder).
+
+    ``received``: the messages it has taken so far (draining ends when a wait adds none).
+    """
+
+    received: int
+
+    def begin_drain(self) -> float:
+        """Take no new input (no new subscriptions); return how long draining may take [s]."""
 
 
 def make_executor(context: Context | None = None) -> Executor:
@@ -72,9 +97,13 @@ def make_executor(context: Context | None = None) -> Executor:
     raise ValueError(f'{EXECUTOR_ENV} must be one of {", ".join(EXECUTORS)}, got {kind!r}')
 
 
-def spin(executor: Executor, nodes: Sequence[Node], context: Context) -> None:
-    """Spin ``executor`` until ``context`` shuts down, calling every :class:`Driven` node's
-    ``advance()`` before each wait (see the module docstring).
+def spin(executor: Executor, nodes: Sequence[Node], context: Context,
+         stop: Callable[[], bool] | None = None, idle_timeout: float = IDLE_TIMEOUT) -> None:
+    """Spin ``executor`` until ``context`` shuts down (or ``stop()`` is true), calling every
+    :class:`Driven` node's ``advance()`` before each wait (see the module docstring).
+
+    :param stop: checked before every wait; None: only the context ends the loop.
+    :param idle_timeout: the longest wait when no driven node asks for less [s].
 
     Each round waits for the first event (``spin_once``, at most the time the driven nodes
     allow) and then runs every other event that is ready (``spin_until_future_complete`` on a
@@ -85,8 +114,8 @@ def spin(executor: Executor, nodes: Sequence[Node], context: Context) -> None:
     """
     driven = [n.advance for n in nodes if isinstance(n, Driven)]
     never = Future()
-    while context.ok():
-        timeout = IDLE_TIMEOUT
+    while context.ok() and not (stop is not None and stop()):
+        timeout = idle_timeout
         for advance in driven:
             timeout = min(timeout, advance())
         timeout = max(0.0, timeout)
@@ -97,6 +126,23 @@ def spin(executor: Executor, nodes: Sequence[Node], context: Context) -> None:
         # late runs in the next round).
         if (timeout == 0.0 or time.monotonic() - start < timeout) and context.ok():
             drain(executor, never)
+
+
+def finish_draining(executor: Executor, nodes: Sequence[Node], context: Context) -> None:
+    """After a stop request: every :class:`Draining` node's ``begin_drain()``, then spin until
+    a wait of :data:`DRAIN_POLL` s brings none of them a message, or the longest time they
+    asked for is up, or ``context`` shuts down."""
+    draining = [n for n in nodes if isinstance(n, Draining)]
+    if not draining:
+        return
+    end = time.monotonic() + max(n.begin_drain() for n in draining)
+    never = Future()
+    while context.ok() and time.monotonic() < end:
+        before = [n.received for n in draining]
+        executor.spin_once(timeout_sec=DRAIN_POLL)
+        drain(executor, never)
+        if [n.received for n in draining] == before:
+            break  # nothing more was waiting
 
 
 def drain(executor: Executor, never: Future) -> None:
@@ -139,21 +185,32 @@ def with_clock_remap(args: Sequence[str]) -> list[str]:
     return [*out, '--ros-args', '-r', f'/clock:={namespace}/clock']
 
 
-def run(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> None:
+def run(make_node: Callable[[], Node], args: Sequence[str] | None = None, *,
+        drain_on_stop: bool = False) -> None:
     """One node in this process (every node's ``main()``); see :func:`run_nodes`."""
-    run_nodes([make_node], args)
+    run_nodes([make_node], args, drain_on_stop=drain_on_stop)
 
 
-def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None = None) -> None:
-    """Create the nodes after ``rclpy.init``, spin them with one executor, always tear down.
+def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None = None, *,
+              drain_on_stop: bool = False) -> None:
+    """Create the nodes after ``rclpy.init``, spin them with one executor, always tear down
+    (``close()`` of each node that has one, then ``destroy_node()``, in reverse order).
 
     The environment (ROS_DOMAIN_ID, discovery range) is the caller's: nodes started one by one
     with ``ros2 run`` must share a domain, so only scripts and tests choose one.
 
     :param makers: each makes one node (in this order; the simulation first, as it is the clock).
     :param args: command line for ``rclpy.init`` (``--ros-args ...``); None = ``sys.argv``.
+    :param drain_on_stop: handle SIGINT / SIGTERM here instead of in rclpy (which shuts the
+        context down at once, dropping what is queued): spin on to :func:`finish_draining`
+        before the teardown (see the module docstring).
     """
-    rclpy.init(args=with_clock_remap(sys.argv if args is None else args))
+    rclpy.init(args=with_clock_remap(sys.argv if args is None else args),
+               signal_handler_options=SignalHandlerOptions.NO if drain_on_stop else None)
+    requested: list[int] = []
+    if drain_on_stop:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda signum, _frame: requested.append(signum))
     context = rclpy.get_default_context()
     nodes: list[Node] = []
     executor = None
@@ -163,7 +220,11 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
             node = make()
             nodes.append(node)
             executor.add_node(node)
-        spin(executor, nodes, context)
+        if drain_on_stop:
+            spin(executor, nodes, context, stop=lambda: bool(requested), idle_timeout=STOP_POLL)
+            finish_draining(executor, nodes, context)
+        else:
+            spin(executor, nodes, context)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
