@@ -229,30 +229,26 @@ def _add_scene(
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = 'grid'
     world = spec.worldbody
     world.add_light(name='sun', pos=[0, 0, 3], dir=[0, 0, -1], castshadow=True)
+    # The floor plane and the terrain's boxes are one ground: the same contact class and
+    # parameters (sliding, torsional, rolling friction; MuJoCo solref / solimp).
+    ground = dict(
+        friction=[friction, 0.005, 0.0001],
+        solref=list(solref),
+        solimp=list(solimp),
+        condim=condim,
+        contype=_FLOOR_CONTYPE,
+        conaffinity=_FLOOR_CONAFFINITY,
+        group=_FLOOR_GROUP,
+    )
     world.add_geom(
         name=FLOOR_GEOM,
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[0, 0, 0.05],
         pos=[0, 0, 0],
         material='grid',
-        friction=[friction, 0.005, 0.0001],
-        solref=list(solref),
-        solimp=list(solimp),
-        condim=condim,
-        contype=_FLOOR_CONTYPE,
-        conaffinity=_FLOOR_CONAFFINITY,
-        group=_FLOOR_GROUP,
+        **ground,
     )
-    terrain.add_to(
-        world,
-        friction=[friction, 0.005, 0.0001],
-        solref=list(solref),
-        solimp=list(solimp),
-        condim=condim,
-        contype=_FLOOR_CONTYPE,
-        conaffinity=_FLOOR_CONAFFINITY,
-        group=_FLOOR_GROUP,
-    )
+    terrain.add_to(world, **ground)
 
 
 def build_model(
