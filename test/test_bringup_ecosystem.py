@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import asyncio
 import re
-import signal
 import subprocess
 import sys
 import threading
@@ -25,12 +24,13 @@ import time
 import numpy as np
 import pytest
 import yaml
-from test_foxglove_node import _base, _free_port, _listen, _spin_until
+from test_foxglove_node import _base, _listen, _spin_until
 from test_recorder_node import EXPECTED_TYPES, RATE_TOLERANCE, _read
 
 from hexapod_ros import names
+from hexapod_ros.interop import foxglove_client as fox
 from hexapod_ros.launch_plan import config_file, node_sections
-from hexapod_ros.tools.harness import Probe, init_ros
+from hexapod_ros.tools.harness import Probe, init_ros, stop_processes
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
 
@@ -48,7 +48,7 @@ def _recorder_subscribed(probe) -> bool:
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp('bringup_eco')
     bag_dir = out / 'walk_bag'
-    port = _free_port()
+    port = fox.free_port()
     init_ros()
     err = out / 'bringup.err'
     with open(err, 'wb') as f:
@@ -80,12 +80,7 @@ def run(tmp_path_factory):
         control_rate = probe.get_param(names.SIM_NODE, 'control_rate')
     finally:
         probe.destroy_node()
-        proc.send_signal(signal.SIGTERM)
-        try:
-            rc = proc.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            rc = proc.wait(timeout=5)
+        rc = stop_processes([proc], grace=60.0, kill_wait=5.0)[0]  # SIGTERM, then SIGKILL
     return {'rc': rc, 'log': err.read_text(errors='replace'), 'bag_dir': bag_dir,
             'channels': channels, 'got': got, 'live': live, 'kp': kp,
             'control_rate': control_rate}
