@@ -49,6 +49,23 @@ def test_the_watchdog_stops_once_after_the_timeout() -> None:
     assert not dog.expired(50.0), 'and expires once'
 
 
+def test_a_twist_before_the_first_tick_counts_from_the_first_check() -> None:
+    # A restarted gait node on sim time gets the teleop's stream before its first /clock (its
+    # clock reads 0 until then, while the sim is at 10 s or more); the twist has no tick time
+    # yet. Stamped 0 it expired at the first tick: "no cmd_vel for 0.5 s: stopping" and a stop
+    # right after the restart (seen in 2 of 35 stack runs of test_faults' gait restart).
+    dog = TwistWatchdog()
+    dog.command([0.1, 0.0, 0.0], None)
+    assert not dog.expired(20.0), 'a twist that came before the first tick expired at once'
+    np.testing.assert_array_equal(dog.twist, [0.1, 0.0, 0.0], err_msg='the twist is kept')
+    assert not dog.expired(20.0 + CMD_VEL_TIMEOUT), 'not before the timeout from the first check'
+    assert dog.expired(20.0 + CMD_VEL_TIMEOUT + 1e-3), (
+        'it must still time out, counted from the first check')
+    dog.command([0.1, 0.0, 0.0], 30.0)
+    assert not dog.expired(30.0 + CMD_VEL_TIMEOUT), 'a stamped twist counts from its stamp'
+    assert dog.expired(30.0 + CMD_VEL_TIMEOUT + 1e-3)
+
+
 def test_a_zero_timeout_never_expires() -> None:
     dog = TwistWatchdog(0.0)
     dog.command([0.1, 0.0, 0.0], 0.0)

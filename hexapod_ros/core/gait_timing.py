@@ -4,7 +4,11 @@
   (sim time on a stack that runs on it), at most :data:`MAX_DT`: a longer gap (a paused or
   restarted sim) is not integrated in one jump; a clock that stands still advances nothing.
 - :class:`TwistWatchdog`: when no twist arrives for ``timeout`` seconds the robot is brought to
-  a stop (the zero twist), so a teleop or tool that died does not leave the robot walking.
+  a stop (the zero twist), so a teleop or tool that died does not leave the robot walking. The
+  timeout is judged on the ticks' times: a twist that arrives before the first tick (a
+  restarted gait node on sim time reads 0 on its clock until the first ``/clock``, seconds
+  behind the sim's time) has no time yet and counts from the first check, instead of expiring
+  at the first tick.
 - :class:`StampClock`: a time advanced by the differences of message stamps, each clipped to
   ``0 .. MAX_DT``, for a node timed by what it receives (the joint publisher's start-up ramp): a
   stamp out of order, or a tool's wall-clock stamp among sim-time ones, moves it by at most
@@ -57,15 +61,21 @@ class TwistWatchdog:
         self.timeout = float(timeout)
         self.twist = np.zeros(3)
         self._since: float | None = None
+        self._unstamped = False  # a twist arrived before any tick: its time is the next check
 
-    def command(self, twist: ArrayLike, t: float) -> None:
-        """A twist (vx [m/s], vy [m/s], wz [rad/s]) arrived at ``t`` [s]."""
+    def command(self, twist: ArrayLike, t: float | None) -> None:
+        """A twist (vx [m/s], vy [m/s], wz [rad/s]) arrived at ``t`` [s], the time of the last
+        tick; ``None`` before the first tick (no time yet: it counts from the first check)."""
         self.twist = np.array(twist, float)
-        self._since = t
+        self._since = None if t is None else float(t)
+        self._unstamped = t is None
 
     def expired(self, t: float) -> bool:
         """True once, at the first check after ``timeout`` seconds without a twist: the robot
-        must stop (the watchdog then holds the zero twist and waits for the next command)."""
+        must stop (the watchdog then holds the zero twist and waits for the next command).
+        A twist that came without a time is taken to have come at ``t`` [s]."""
+        if self._unstamped:
+            self._since, self._unstamped = float(t), False
         if self.timeout <= 0 or self._since is None or t - self._since <= self.timeout:
             return False
         self.twist = np.zeros(3)

@@ -140,8 +140,8 @@ class GaitNode(Node):
                 throttle_duration_sec=2.0)
             return
         self._engine.set_twist(*twist)
-        now = self._now if self._now is not None else self.get_clock().now().nanoseconds * 1e-9
-        self._watchdog.command(twist, now)
+        # Judged on the ticks' times; before the first tick (None) it counts from the first.
+        self._watchdog.command(twist, self._now)
 
     def _drop_sensor(self, what: str) -> None:
         self.bad_messages += 1
