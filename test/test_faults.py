@@ -4,7 +4,9 @@
   command stream stops, the sim waits ``stall_timeout``, counts one stall and free-runs holding
   the last commands: the robot stands on the legs that were down and holds still (it never
   goes limp); started again (the joint publisher ramps back in from the measured pose), the
-  sim synchronises again and walking resumes.
+  sim synchronises again and walking resumes (a restarted gait is judged from its first step:
+  the teleop's command stream reaches the new process over a DDS match of its own, which can
+  come after the sim has synchronised on the gait's foot targets).
 - A diverging simulation, forced through the public interface: ``armature`` 0 (no servo rotor,
   only the links' own inertia) and ``torque_speed_limit`` false (no back-EMF braking) with
   ``kp`` at the top of its range and ``kd`` 0: the joints pass the divergence speed 0.043 s
@@ -21,6 +23,7 @@ Everything is judged against sim time, except the respawn delay.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import re
@@ -48,7 +51,8 @@ pytestmark = [
     pytest.mark.slow,
     # The command stream is judged by what the sim counts (commands_received in /diagnostics),
     # not by recording the 18 topics here: that would load the probe with 1800 messages/s.
-    pytest.mark.stack(topics=('odom', 'clock'), probe_name='faults_probe'),
+    # The foot targets (100 Hz) show when a restarted gait takes up the teleop's commands.
+    pytest.mark.stack(topics=('odom', 'clock', 'feet'), probe_name='faults_probe'),
 ]
 
 HOLD = 3.0  # [s] of sim time a killed node stays dead
@@ -61,6 +65,8 @@ HOLD_Z = 0.03  # [m] |base height - at the kill|
 HOLD_DRIFT = 0.02  # [m] horizontal, over the hold
 STILL = 0.002  # [m] base height range and horizontal move over the last second
 STEP_LENGTH = defaults(gait_node.SPECS)['step_length']  # /gait default [m]
+#: A foot target this high above the flat floor is in swing: the gait is stepping [m].
+LIFTED = 0.25 * defaults(gait_node.SPECS)['step_height']
 CYCLE_TIME = 1.0  # /gait default [s]
 #: What the divergence test sets on /mujoco_sim, all in range, in this order (the actuator
 #: first: with the servo's armature or the torque-speed limit kp 10000 stays stable).
@@ -153,6 +159,12 @@ def rig(stack):
     return s, probe, DiagnosticsLog(probe)
 
 
+def _stepping_since(probe, t0: float) -> bool:
+    """A foot target stamped after ``t0`` [s] (among the latest few) is in swing."""
+    recent = itertools.islice(reversed(probe.feet), 20)
+    return any(t > t0 and feet[:, 2].max() > LIFTED for t, feet in recent)
+
+
 def _forward(a, b) -> float:
     """Distance from odom sample ``a`` to ``b`` along ``a``'s heading [m]."""
     d = b.xyz[:2] - a.xyz[:2]
@@ -213,6 +225,19 @@ def test_killed_node_while_walking_the_sim_holds_and_walking_resumes(rig, node):
         f'the sim to receive commands again after restarting {node}, and to synchronise',
     )
     t_back = probe.wait_sim(0.0)
+    if node == names.GAIT_NODE:
+        # The sim synchronises on the new gait's foot targets (through the IK and the joint
+        # publisher); the teleop's cmd_vel reaches the new process over a DDS match of its own,
+        # which can come later: measured up to 1.1 s of sim time after the gait's first tick,
+        # and in a failing CI run not within the 4 s (the robot stood: -0.008 m, as a restarted
+        # gait without a command moves on the core path). Walking is judged from its first step.
+        probe.wait_for(
+            lambda: _stepping_since(probe, t_back),
+            60.0,
+            f'the restarted {node} to receive {names.CMD_VEL_TOPIC} from the teleop and step '
+            f'(a foot target over {LIFTED * 1e3:.0f} mm)',
+        )
+        t_back = probe.wait_sim(0.0)
     start = probe.latest_odom()
     probe.wait_sim(4.0)
     after = probe.odom_since(t_back)
