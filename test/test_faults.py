@@ -228,9 +228,10 @@ def test_killed_node_while_walking_the_sim_holds_and_walking_resumes(rig, node):
     if node == names.GAIT_NODE:
         # The sim synchronises on the new gait's foot targets (through the IK and the joint
         # publisher); the teleop's cmd_vel reaches the new process over a DDS match of its own,
-        # which can come later: measured up to 1.1 s of sim time after the gait's first tick,
-        # and in a failing CI run not within the 4 s (the robot stood: -0.008 m, as a restarted
-        # gait without a command moves on the core path). Walking is judged from its first step.
+        # which can come later: measured 0.01 - 1.8 s of sim time after the resync, and once in
+        # about 100 runs not within 60 s (a failing CI run stood the 4 s: -0.008 m, as a
+        # restarted gait without a command moves on the core path). Walking is judged from the
+        # first step; a command that never arrives fails here, named.
         probe.wait_for(
             lambda: _stepping_since(probe, t_back),
             60.0,
