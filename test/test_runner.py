@@ -4,8 +4,8 @@ The runner spins rclpy's ``EventsExecutor`` with ``spin_once`` in a loop, becaus
 ``spin()`` does not return when the context shuts down (the process would keep spinning and
 never exit). The launch file, ``hexapod_bringup`` and the test harness stop nodes with these
 signals, so each of the five nodes, in its own process and all five in one process, must exit
-with status 0 within PROMPT seconds of the signal (real processes over Fast DDS; the sim
-stepping in lockstep).
+with status 0 within PROMPT seconds of the signal, and without an error in its log (real
+processes over Fast DDS; the sim stepping in lockstep).
 """
 
 from __future__ import annotations
@@ -64,6 +64,13 @@ def test_every_node_exits_promptly_on_a_stop_signal(tmp_path, sig, single_proces
         + '\n'.join(f'--- {n}\n{stack.log(n)[-2000:]}' for n in slow))
     expected = {launch_plan.SINGLE_PROCESS_NAME} if single_process else set(ALL_NODES)
     assert set(ended) == expected, f'expected the processes {expected}, got {set(ended)}'
+    # rclpy's own handlers shut the context down under a running callback, which then failed to
+    # publish: "[FATAL] ... Exception in 'subscriptions' callback" and a traceback on Ctrl-C.
+    noisy = {n: stack.log(n) for n in ended
+             if any(w in stack.log(n) for w in ('FATAL', 'Traceback', 'ERROR'))}
+    assert not noisy, (
+        'a stop signal should end every node without an error in its log:\n'
+        + '\n'.join(f'--- {n}\n{log[-2000:]}' for n, log in noisy.items()))
 
 
 def test_the_executor_is_chosen_by_the_environment(monkeypatch) -> None:

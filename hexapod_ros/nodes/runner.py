@@ -9,10 +9,14 @@ should. ``HEXAPOD_EXECUTOR=single`` chooses the default executor instead (for co
 The loop is :func:`spin`: ``while context.ok(): executor.spin_once(timeout)`` (then the rest of
 the ready events), because
 ``EventsExecutor.spin()`` does not return when the context shuts down (after SIGINT, or
-``rclpy.shutdown()`` from another thread, it keeps spinning at high CPU). rclpy's signal
-handlers shut the context down on SIGINT and SIGTERM; ``spin_once`` then raises
-``ExternalShutdownException`` (or returns, and ``context.ok()`` is false), and the nodes are
-destroyed in :func:`run_nodes`'s ``finally``.
+``rclpy.shutdown()`` from another thread, it keeps spinning at high CPU).
+
+SIGINT and SIGTERM are handled here, not by rclpy: rclpy's handlers shut the context down at
+once, from the signal, while the executor still holds queued events, and a callback that then
+publishes fails (the ``EventsExecutor`` logs it as FATAL with a traceback: what a user saw after
+Ctrl-C). Here the signal only asks :func:`spin` to return (seen within :data:`STOP_POLL` s:
+each wait is at most that long), the callback under way finishes, and the nodes are closed and
+destroyed with the context still up, then rclpy is shut down.
 
 A node that drives time itself (the simulation: :class:`Driven`, a method ``advance()``) is
 called before every ``spin_once``: it runs the work that is due (control steps) and returns how
@@ -21,10 +25,9 @@ earlier for any event (a command arriving). So there is no sleep inside a spin a
 Nodes without ``advance`` only react to their messages and timers.
 
 A node that must handle what DDS already delivered before it closes (the recorder:
-:class:`Draining`) is run with ``drain_on_stop=True``: then this module, not rclpy, handles
-SIGINT and SIGTERM. The signal ends :func:`spin` (checked every :data:`STOP_POLL` s at the
-latest) with the context still up, :func:`finish_draining` spins until nothing new arrives
-(at most the time the node asks for), and the nodes are closed and destroyed as always.
+:class:`Draining`) is run with ``drain_on_stop=True``: after the signal has ended :func:`spin`,
+:func:`finish_draining` spins until nothing new arrives (at most the time the node asks for),
+and the nodes are closed and destroyed as always.
 
 Namespaces: topic names are relative, so ``--ros-args -r __ns:=/hex1`` moves a node's topics
 under ``/hex1``; but rclpy's time source (``use_sim_time``) subscribes the absolute ``/clock``.
@@ -54,11 +57,10 @@ from rclpy.task import Future
 #: Environment variable that picks the executor: ``events`` (default) or ``single``.
 EXECUTOR_ENV = 'HEXAPOD_EXECUTOR'
 EXECUTORS = ('events', 'single')
-#: Longest wait of one ``spin_once`` when no driven node asks for less [s]: how quickly a
-#: shutdown that reached no executor wake-up is noticed.
-IDLE_TIMEOUT = 1.0
-#: Longest wait of one ``spin_once`` with ``drain_on_stop``: how soon a stop signal is seen [s].
-STOP_POLL = 0.1
+#: Longest wait of one ``spin_once`` when no driven node asks for less [s]: how soon a stop
+#: signal (SIGINT, SIGTERM) or a shutdown that reached no executor wake-up is seen; an idle
+#: node wakes this often.
+STOP_POLL = 0.2
 #: Longest wait for one more message while draining [s] (none within it: draining is done).
 DRAIN_POLL = 0.05
 
@@ -98,7 +100,7 @@ def make_executor(context: Context | None = None) -> Executor:
 
 
 def spin(executor: Executor, nodes: Sequence[Node], context: Context,
-         stop: Callable[[], bool] | None = None, idle_timeout: float = IDLE_TIMEOUT) -> None:
+         stop: Callable[[], bool] | None = None, idle_timeout: float = STOP_POLL) -> None:
     """Spin ``executor`` until ``context`` shuts down (or ``stop()`` is true), calling every
     :class:`Driven` node's ``advance()`` before each wait (see the module docstring).
 
@@ -201,16 +203,14 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
 
     :param makers: each makes one node (in this order; the simulation first, as it is the clock).
     :param args: command line for ``rclpy.init`` (``--ros-args ...``); None = ``sys.argv``.
-    :param drain_on_stop: handle SIGINT / SIGTERM here instead of in rclpy (which shuts the
-        context down at once, dropping what is queued): spin on to :func:`finish_draining`
-        before the teardown (see the module docstring).
+    :param drain_on_stop: after a stop signal, spin on to :func:`finish_draining` before the
+        teardown (see the module docstring).
     """
     rclpy.init(args=with_clock_remap(sys.argv if args is None else args),
-               signal_handler_options=SignalHandlerOptions.NO if drain_on_stop else None)
+               signal_handler_options=SignalHandlerOptions.NO)
     requested: list[int] = []
-    if drain_on_stop:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda signum, _frame: requested.append(signum))
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, _frame: requested.append(signum))
     context = rclpy.get_default_context()
     nodes: list[Node] = []
     executor = None
@@ -220,11 +220,9 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
             node = make()
             nodes.append(node)
             executor.add_node(node)
+        spin(executor, nodes, context, stop=lambda: bool(requested))
         if drain_on_stop:
-            spin(executor, nodes, context, stop=lambda: bool(requested), idle_timeout=STOP_POLL)
             finish_draining(executor, nodes, context)
-        else:
-            spin(executor, nodes, context)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
