@@ -29,6 +29,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
 
 SUBPROTOCOLS = fox.SUBPROTOCOLS
 COLLECT = 5.0  # [s] wall time the client listens while the robot walks
+URDF_WAIT = 30.0  # [s] longer, at most, if the URDF has not come yet
 FRAMES = '/hexapod/frames'
 ROBOT = '/hexapod/scene/robot'
 CONTACTS = '/hexapod/scene/contacts'
@@ -49,7 +50,8 @@ def _listening_addresses(port: int) -> set[str]:
 
 async def _listen(port: int, seconds: float, deadline: float):
     """Connect (retrying until ``deadline``, monotonic), subscribe every channel, and collect
-    decoded messages for ``seconds``: (subprotocol, channels by topic, messages by topic)."""
+    decoded messages for ``seconds`` (and until the URDF came, at most :data:`URDF_WAIT` s
+    more): (subprotocol, channels by topic, messages by topic)."""
     ws = await fox.connect(port, lambda: time.monotonic() <= deadline)
     decoders = fox.Decoders()
     got: dict[str, list] = {}
@@ -59,7 +61,14 @@ async def _listen(port: int, seconds: float, deadline: float):
 
     async with ws:
         end = time.monotonic() + seconds
-        channels = await fox.watch(ws, lambda: time.monotonic() >= end, on_message)
+
+        def done() -> bool:
+            # The URDF comes once the node has /robot_description (latched: its delivery waits
+            # for the match with the sim, seconds on a busy machine), then every second.
+            now = time.monotonic()
+            return now >= end and (URDF in got or now >= end + URDF_WAIT)
+
+        channels = await fox.watch(ws, done, on_message)
         return ws.subprotocol, channels, got
 
 
@@ -198,7 +207,19 @@ def test_contacts_and_joint_tracking(session):
         entry = last[j]
         assert np.isfinite(entry['measured']) and np.isfinite(entry['command']), (j, entry)
         assert abs(entry['error'] - (entry['measured'] - entry['command'])) < 1e-12
-        assert abs(entry['error']) < 0.3, f'{j} tracks its command within 0.3 rad: {entry}'
+    # The robot follows its commands: with the paper's gains the swing lags (measured in 5 s
+    # walks: median |error| 0.068-0.076 rad, 95th percentile 0.240-0.244 rad; single samples
+    # up to 0.51 rad, a femur mid-swing with the command and the state a tick apart); a joint
+    # that followed another joint's command would be off by tenths of a radian or more.
+    complete = [m for _, m in tracking if all('error' in m[j] for j in names.JOINT_NAMES)]
+    assert len(complete) > 50, (
+        f'expected > 50 tracking messages with every command in {COLLECT:g} s, '
+        f'got {len(complete)}')
+    err = np.abs([[m[j]['error'] for j in names.JOINT_NAMES] for m in complete])
+    median, p95 = np.median(err), np.percentile(err, 95)
+    assert median < 0.12 and p95 < 0.35, (
+        f'the joints should track their commands: median |error| {median:.3f} rad (allowed '
+        f'0.12), 95th percentile {p95:.3f} rad (allowed 0.35)')
 
 
 def test_node_stops_cleanly_on_sigint(session):
