@@ -7,7 +7,9 @@ Measures, in this order:
    as a ratio of MuJoCo's raw ``mj_step`` rate for the same model, both measured here;
 3. the highest real-time factor the sim node reaches with its ROS I/O running (the sim node
    alone, ``real_time_factor`` 50, read from its ``/diagnostics``; only the benchmark
-   subscribes, to ``/diagnostics``);
+   subscribes, to ``/diagnostics``), and the messaging yardstick
+   (:mod:`hexapod_ros.tools.bench_messaging`: 18 Float64 topics at 100 Hz between two
+   processes, the CPU of each: what messaging costs on the machine at that moment);
 4. with all five nodes at real time in lockstep, walking forward: the CPU of each node and of
    the whole stack (``utime + stime`` from ``/proc/<pid>/stat`` over a window) [% of one core],
    their resident memory [MB], the 300 Hz loop's wall-clock period and its jitter
@@ -308,6 +310,18 @@ def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
             f'median of {len(rtfs)} /diagnostics readings, no other node, free-running',
         )
     )
+    from hexapod_ros.tools import bench_messaging as bm
+
+    log('benchmark: the messaging yardstick ...')
+    send, receive = bm.measure(3.0 if quick else 5.0)
+    how = (f'{bm.TOPICS} std_msgs/Float64 topics at {bm.RATE:g} Hz between two processes: '
+           "what ROS messaging costs on the machine now (read the stack's CPU against it)")
+    rows += [
+        Row('yardstick_send_percent', 'CPU, messaging yardstick: sender', send,
+            '% of one core', how),
+        Row('yardstick_receive_percent', 'CPU, messaging yardstick: receiver (EventsExecutor)',
+            receive, '% of one core', ''),
+    ]
     window = 4.0 if quick else 10.0
     trials = 3 if quick else 9
     log('benchmark: the stack at real time ...')
