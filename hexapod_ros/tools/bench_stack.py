@@ -175,12 +175,13 @@ class StackFigures:
 
 
 def stack_at_real_time(cpu_window: float, latency_trials: int,
-                       single_process: bool = False) -> StackFigures:
-    """All five nodes at real time (in their own processes, or in one): CPU and memory while
-    walking forward, the loop timing from the sim's diagnostics, then (idle) the
-    parameter-to-command latency (``latency_trials`` 0: not measured)."""
+                       single_process: bool = False, lockstep: bool = True) -> StackFigures:
+    """All five nodes at real time (in their own processes, or in one; in lockstep or
+    free-running): CPU and memory while walking forward, the loop timing from the sim's
+    diagnostics, then (idle) the parameter-to-command latency (``latency_trials`` 0: not
+    measured)."""
     name = 'hexapod_benchmark_one' if single_process else 'hexapod_benchmark'
-    overrides = {names.SIM_NODE: {'real_time_factor': 1.0}}
+    overrides = {names.SIM_NODE: {'real_time_factor': 1.0, 'lockstep': lockstep}}
     with _stack(('clock',), name, overrides=overrides, single_process=single_process) as (
             stack, probe, diag):
         watch = CommandWatch(probe)

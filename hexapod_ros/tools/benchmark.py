@@ -16,7 +16,8 @@ Measures, in this order:
    ``|period - target|`` (p50, p99, max over the sim's last 10 s) [ms], the lockstep waits, and
    (standing) the latency from a parameter set (``/teleop body_pitch``) to the first changed
    joint command [ms];
-5. the same with the five nodes in one process (``hexapod_bringup --single-process``);
+5. the loop jitter of the same stack free-running (``lockstep`` false), and the figures with
+   the five nodes in one process (``hexapod_bringup --single-process``);
 6. the highest real-time factor of the stack in lockstep (``real_time_factor`` 0), in five
    processes and in one, and the difference of that walk (tripod forward, 8 s) from the
    core-only ``hexapod_reference`` run of it (:mod:`hexapod_ros.tools.reproduce`);
@@ -327,6 +328,11 @@ def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
     log('benchmark: the stack at real time ...')
     fig = bs.stack_at_real_time(window, trials)
     rows += stack_rows(fig, window)
+    log('benchmark: the stack free-running at real time ...')
+    free = bs.stack_at_real_time(window, 0, lockstep=False)
+    rows.append(Row('free_running_jitter_p99_ms', '300 Hz loop jitter p99, free-running',
+                    free.diagnostics['loop_jitter_p99_ms'], 'ms',
+                    'lockstep false: the steps wait for no command'))
     log('benchmark: the stack in one process at real time ...')
     one = bs.stack_at_real_time(window, 0, single_process=True)
     rows += [
