@@ -195,6 +195,36 @@ def test_a_companion_after_a_stall_resynchronises(rig) -> None:
     assert rig.loop.steps == tick, 'and waits for each tick again'
 
 
+def test_a_companion_with_a_topic_still_silent_does_not_synchronise(rig) -> None:
+    """DDS matches the 19 topics one by one: the companion can come before one of the 18
+    command topics has delivered anything; synchronising then waited for a tick that never
+    completed (a stall at start-up, seen in a fresh-clone run)."""
+    rig.run_for(0.05)
+    rig.send(stamp_ns=rig.loop.time_ns - TICK_NS, topics=range(1, names.NUM_JOINTS))
+    rig.run_for(0.2)
+    assert not rig.loop.synced and rig.stalled == [], (
+        'with topic 0 silent the loop must keep free-running, not synchronise and stall')
+    rig.send(stamp_ns=rig.loop.time_ns - TICK_NS)  # now every topic has spoken
+    rig.run_for(0.02)
+    assert rig.loop.synced and rig.loop.steps % EVERY == 0, 'synchronised once all delivered'
+
+
+def test_after_a_stall_every_topic_must_deliver_again(rig) -> None:
+    """A restarted joint publisher's topics match one by one too: what the dead one delivered
+    before the stall does not count for it."""
+    tick = rig.sync()
+    rig.send(topics=range(10), companion=False)  # the publisher dies half-way through a tick
+    rig.run_for(STALL + 0.1)
+    assert rig.loop.stalls == 1 and not rig.loop.synced and rig.loop.steps > tick
+    rig.send(stamp_ns=rig.loop.time_ns - TICK_NS, topics=range(10, names.NUM_JOINTS))
+    rig.run_for(0.2)
+    assert not rig.loop.synced and rig.loop.stalls == 1, (
+        'topics 0-9 have not delivered since the stall: no resynchronisation yet')
+    rig.send(stamp_ns=rig.loop.time_ns - TICK_NS)
+    rig.run_for(0.02)
+    assert rig.loop.synced and rig.loop.stalls == 1, 'synchronised again, no second stall'
+
+
 def test_a_companion_from_the_future_is_refused(rig) -> None:
     assert not rig.loop.companion(rig.loop.time_ns + TICK_NS), 'no pipeline answers ahead'
     rig.run_for(0.1)

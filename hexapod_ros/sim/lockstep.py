@@ -16,14 +16,18 @@ companion stamp ``t`` on ``hexapod/command_sync``. In lockstep the loop steps th
 
 Modes:
 
-- *free-running* (``lockstep`` off; before the first companion; after a stall): the loop steps
+- *free-running* (``lockstep`` off; before the pipeline is up; after a stall): the loop steps
   when the pacing says so and the PID holds whatever targets it has (the start pose at first);
-- *synced*: the first companion (or the first after a stall) synchronises the loop at its next
-  tick; from then on every tick waits for its commands.
+- *synced*: once a companion has arrived and every one of the 18 command topics has delivered
+  (since the start, or since the last stall), the loop synchronises at its next tick; from
+  then on every tick waits for its commands. (A companion alone is not enough: DDS matches the
+  19 topics one by one, and a tick synchronised on while one of them is still unmatched
+  never completes: it stalled at start-up.)
 
 A *stall* is a wait longer than ``stall_timeout`` wall seconds (the pipeline stopped: a node
 died): it is counted (``stalls``), reported through ``after_stall``, and the loop free-runs
-holding the last targets until a companion arrives again (a restarted node). A stall is not an
+holding the last targets until the pipeline is up again (a restarted node: a companion and
+every command topic again). A stall is not an
 error of the sim: the robot holds, and resumes when commands come.
 
 Pacing (:class:`~hexapod_ros.sim.pacing.Pacer`) is from above: a step never runs before its
@@ -268,8 +272,11 @@ class SimLoop:
         if not self.lockstep or self._released == self.steps:
             return None
         if not self.synced:
-            if not self.gate.resync:
-                return None  # free-running
+            if not (self.gate.resync and self.gate.missing == 0):
+                # Free-running until a companion has come and every command topic has
+                # delivered since the start or the last stall: the 19 topics match one by one,
+                # and a tick synchronised on while one is still unmatched never completes.
+                return None
             self.synced = True
             self.gate.expect_resync()
             if self.gate.latest is None or self.gate.latest < self.time_ns:
@@ -291,6 +298,7 @@ class SimLoop:
         self.synced = False
         self._wait_start = None
         self.gate.expect_resync()
+        self.gate.clear()  # a restarted publisher's topics must each deliver again
         self._repace()
         self._after_stall(self.time_ns)
         return None
