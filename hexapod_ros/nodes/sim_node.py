@@ -15,9 +15,10 @@ Lockstep (``lockstep``, default on; :mod:`hexapod_ros.sim.lockstep`): after ``/c
 sim steps on only once the 18 commands for ``t`` and the joint publisher's companion stamp on
 ``hexapod/command_sync`` have arrived; after ``stall_timeout`` wall seconds without them (a node
 died) it counts a stall and free-runs on the last targets until commands come again, as it does
-before the first companion. Pacing is from above, to wall time x ``real_time_factor`` (0: as
-fast as the commands come, lockstep only). No timer drives the physics: the runner calls
-:meth:`SimNode.advance` between the executor's events (:mod:`hexapod_ros.nodes.runner`).
+before the pipeline is up (a companion and every command topic delivered). Pacing is from
+above, to wall time x ``real_time_factor`` (0: as fast as the commands come, lockstep only).
+No timer drives the physics: the runner calls :meth:`SimNode.advance` between the executor's
+events (:mod:`hexapod_ros.nodes.runner`).
 
 Until commands arrive, and whenever they stop, the PID holds the last targets (the start pose
 first): the robot never goes limp. A command that is not finite or lies more than
