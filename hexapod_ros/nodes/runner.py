@@ -100,12 +100,11 @@ def make_executor(context: Context | None = None) -> Executor:
 
 
 def spin(executor: Executor, nodes: Sequence[Node], context: Context,
-         stop: Callable[[], bool] | None = None, idle_timeout: float = STOP_POLL) -> None:
+         stop: Callable[[], bool] | None = None) -> None:
     """Spin ``executor`` until ``context`` shuts down (or ``stop()`` is true), calling every
     :class:`Driven` node's ``advance()`` before each wait (see the module docstring).
 
     :param stop: checked before every wait; None: only the context ends the loop.
-    :param idle_timeout: the longest wait when no driven node asks for less [s].
 
     Each round waits for the first event (``spin_once``, at most the time the driven nodes
     allow) and then runs every other event that is ready (``spin_until_future_complete`` on a
@@ -117,7 +116,7 @@ def spin(executor: Executor, nodes: Sequence[Node], context: Context,
     driven = [n.advance for n in nodes if isinstance(n, Driven)]
     never = Future()
     while context.ok() and not (stop is not None and stop()):
-        timeout = idle_timeout
+        timeout = STOP_POLL
         for advance in driven:
             timeout = min(timeout, advance())
         timeout = max(0.0, timeout)

@@ -233,24 +233,21 @@ class StartSensitivity:
     cycle_time: float | None
     runs: tuple[ref.ReferenceMetrics, ...]
 
-    def _spread(self, values) -> float:
-        return float(np.ptp(np.asarray(values, float)))
-
     @property
     def distance_spread(self) -> float:
         """Largest minus smallest distance, relative to the smallest."""
         d = [r.distance for r in self.runs]
-        return self._spread(d) / min(d)
+        return float(np.ptp(d)) / min(d)
 
     @property
     def heading_spread_deg(self) -> float:
         """Largest minus smallest heading change [deg]."""
-        return self._spread([r.heading_change_deg for r in self.runs])
+        return float(np.ptp([r.heading_change_deg for r in self.runs]))
 
     @property
     def apex_spread(self) -> float:
         """Largest minus smallest mean swing apex [m]."""
-        return self._spread([r.apex_mean for r in self.runs])
+        return float(np.ptp([r.apex_mean for r in self.runs]))
 
     @property
     def within_limits(self) -> bool:
