@@ -31,7 +31,7 @@ class WallClock:
 class Rig:
     """A loop on the standing robot, what it reported, and helpers to drive it."""
 
-    def __init__(self, hm, rtf: float = 1.0, lockstep: bool = True) -> None:
+    def __init__(self, hm, rtf: float = 1.0, lockstep: bool = True, delay: int = 0) -> None:
         self.sim = Simulation(hm)
         self.start = StartPose('standing', hm.geometry)
         self.start.apply(self.sim)
@@ -43,11 +43,20 @@ class Rig:
         self.loop = SimLoop(
             self.sim, self.start, self.wall, EVERY, rtf, lockstep, STALL,
             after_step=self.published.append, after_reset=self.resets.append,
-            after_stall=self.stalled.append, after_sync=self.synced.append)
+            after_stall=self.stalled.append, after_sync=self.synced.append,
+            command_delay=delay)
 
     def run_for(self, seconds: float, dt: float = 0.001) -> None:
         """Advance the wall clock in ``dt`` steps, calling ``advance`` after each."""
         for _ in range(round(seconds / dt)):
+            self.wall.now += dt
+            self.loop.advance()
+
+    def run_until(self, done, seconds: float, dt: float = 0.0005) -> None:
+        """Advance the wall clock in ``dt`` steps until ``done()``, at most ``seconds``."""
+        for _ in range(round(seconds / dt)):
+            if done():
+                return
             self.wall.now += dt
             self.loop.advance()
 
@@ -85,13 +94,33 @@ def test_step_clock_stamps_every_tick_exactly() -> None:
 def test_the_gate_needs_every_topic_and_a_companion_for_the_tick() -> None:
     gate = CommandGate(3)
     gate.companion(20)
-    assert not gate.complete(20), 'no command yet'
+    assert not gate.ready(20), 'no command yet'
     for i in range(3):
-        gate.delivered(i)
-    assert gate.complete(20) and gate.complete(10), 'all in, companion >= t'
-    assert not gate.complete(30), 'the companion is for an earlier tick'
+        gate.delivered(i, 0.1 * i)
+    assert gate.ready(20) and gate.ready(10), 'all in, companion >= t'
+    assert not gate.ready(30), 'the companion is for an earlier tick'
+    assert gate.missing == 3, 'the set is complete: the next one starts'
+    gate.delivered(0, 5.0)
+    np.testing.assert_allclose(gate.take(20), [0.0, 0.1, 0.2],
+                               err_msg='a set keeps the values it completed with')
+    assert not gate.ready(20), 'taken'
+
+
+def test_a_set_needs_a_newer_companion_and_sets_are_taken_in_order() -> None:
+    gate = CommandGate(2, values=[1.0, 2.0])
+    for stamp, v in ((10, 0.5), (20, 0.7)):
+        gate.delivered(0, v)
+        gate.delivered(1, None)  # dropped: it has spoken, the value before stays
+        gate.companion(stamp)
+    gate.delivered(0, 9.0)
+    gate.delivered(1, 9.0)
+    assert gate.newest == 20, 'no companion newer than 20: the third set is not complete'
+    np.testing.assert_allclose(gate.take(10), [0.5, 2.0], err_msg='the set for 10')
+    np.testing.assert_allclose(gate.take(15), [0.7, 2.0],
+                               err_msg='the oldest set at or after 15 is the one for 20')
     gate.clear()
-    assert gate.missing == 3 and not gate.complete(20), 'cleared: the next set'
+    gate.companion(30)
+    assert not gate.ready(30), 'cleared: every topic must deliver again'
 
 
 def test_free_running_keeps_the_sim_at_wall_time(hm) -> None:
@@ -166,6 +195,55 @@ def test_commands_are_the_targets_of_the_next_step(rig) -> None:
     rig.run_for(0.004)
     np.testing.assert_allclose(rig.sim.targets, rig.sim.limits.clip(values),
                                err_msg='the PID tracks the commanded values')
+
+
+def test_with_a_command_delay_a_set_acts_from_its_tick_plus_the_delay(hm) -> None:
+    """command_delay 1: the commands of tick t act over the tick after t, however early they
+    came (one process: before the loop looked at t + 1), and the loop steps on from t + 1
+    without waiting for the set of t + 1."""
+    rig = Rig(hm, delay=1)
+    rig.run_for(0.05)
+    tick = rig.loop.steps
+    assert tick % EVERY == 0, 'free-ran to a tick'
+    base = rig.sim.targets
+
+    def targets_at(steps: int) -> np.ndarray:
+        rig.run_until(lambda: rig.loop.steps >= steps, 0.1)
+        assert rig.loop.steps == steps, f'the loop should have stepped to {steps}'
+        return rig.sim.targets
+
+    rig.send(base + 0.01, stamp_ns=rig.loop.time.ns(tick - EVERY))  # the set for t - 1
+    rig.send(base + 0.02)  # and the set for t, already in
+    np.testing.assert_allclose(targets_at(tick + 1), rig.sim.limits.clip(base + 0.01),
+                               err_msg='over the tick from t the set for t - 1 acts')
+    np.testing.assert_allclose(targets_at(tick + EVERY), rig.sim.limits.clip(base + 0.01),
+                               err_msg='the set for t must not act before t + 1')
+    np.testing.assert_allclose(targets_at(tick + EVERY + 1), rig.sim.limits.clip(base + 0.02),
+                               err_msg='the set for t acts from t + 1')
+    rig.run_for(0.1)
+    assert rig.loop.steps == tick + 2 * EVERY and rig.loop.stalls == 0, (
+        f'no set for t + 1: the loop must wait at t + 2, ran to {rig.loop.steps}')
+    assert rig.published[-1] == tick + 2 * EVERY - 1, (
+        'the state of t + 2 must not go out before the set for t + 1 is in (the pipeline '
+        f'would compute the commands of t + 1 from it): published up to {rig.published[-1]}')
+    rig.send(base + 0.03)  # the set for t + 2, none for t + 1: the newer one acts
+    rig.run_until(lambda: rig.loop.steps > tick + 2 * EVERY, 0.1)
+    np.testing.assert_allclose(rig.sim.targets, rig.sim.limits.clip(base + 0.03),
+                               err_msg='a newer set stands in for a missing one')
+    assert tick + 2 * EVERY in rig.published and rig.published == list(
+        range(1, rig.published[-1] + 1)), (
+        f'released: the state of t + 2 published, every step once and in order: '
+        f'{rig.published[-5:]}')
+
+
+@pytest.mark.parametrize('delay', [-1, 0.5, 2])
+def test_a_command_delay_out_of_range_is_refused(hm, delay) -> None:
+    with pytest.raises(ValueError, match='command_delay must be a whole number of ticks'):
+        Rig(hm, delay=delay)
+    rig = Rig(hm)
+    with pytest.raises(ValueError, match='command_delay'):
+        rig.loop.set_command_delay(delay)
+    assert rig.loop.command_delay == 0, 'a refused delay changes nothing'
 
 
 def test_a_stall_is_counted_and_the_sim_free_runs_on_the_last_targets(rig) -> None:

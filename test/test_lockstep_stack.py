@@ -78,3 +78,37 @@ def test_the_stack_reproduces_the_core_only_reference(stack, motion):
         f'a real walk: {comparison.stack}')
     probe.wait_sim(2.0)  # stopped, standing again for the next walk
     assert_alive(s)
+
+
+def test_with_a_command_delay_the_stack_reproduces_the_reference_with_it(tmp_path):
+    """``command_delay`` 1 (a tick's commands act from the next tick; the pipeline computes
+    while the physics steps): a fresh stack at the fastest setting reports the delay, stays in
+    step without a stall, and reproduces the reference that models the same delay within the
+    limits above (measured in 5 walks: 4e-9 to 0.13 % of the distance, where without the
+    delay a fresh stack gives 3e-9; the delay itself, each set acting on its own tick, is
+    held by test_lockstep)."""
+    init_ros()
+    overrides = {names.SIM_NODE: {'real_time_factor': 0.0, 'command_delay': 1}}
+    stack = Stack(nodes=ALL_NODES, log_dir=tmp_path, overrides=overrides)
+    probe = Probe(topics=('odom', 'clock', 'joint_states', 'feet'), name='delay_probe')
+    diag = DiagnosticsLog(probe)
+    try:
+        stack.start()
+        probe.wait_ready()
+        status = diag.wait_until(probe, lambda v: v.get('synced') == 1, 90.0,
+                                 'the sim to synchronise with the command stream')
+        assert status['command_delay'] == 1, f'the sim reports its delay: {status}'
+        probe.wait_sim(2.0)
+        comparison = reproduce.compare(probe, 'tripod', 'forward', WALK)
+        assert not comparison.problems(), (
+            'tripod forward with command_delay 1 should reproduce hexapod_reference '
+            '--command-delay 1: ' + '; '.join(comparison.problems())
+            + f' ({comparison.summary()})')
+        assert comparison.stack.falls == 0 and comparison.stack.apex_swings >= 30, (
+            f'a real walk: {comparison.stack}')
+        status = diag.wait_next(probe)
+        assert status['stalls'] == 0 and status['synced'] == 1, f'in step, no stall: {status}'
+        assert_alive(stack)
+    finally:
+        probe.destroy_node()
+        stack.stop()

@@ -178,6 +178,7 @@ class StatePublishers:
             ('resets', resets),
             ('stalls', timing['stalls']),
             ('synced', timing['synced']),
+            ('command_delay', timing['command_delay']),
             *((k, f'{v:.4f}') for k, v in timing.items() if k.endswith('_ms')),
             ('loop_period_samples', timing['loop_period_samples']),
             ('command_wait_samples', timing['command_wait_samples']),

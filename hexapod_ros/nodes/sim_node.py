@@ -13,10 +13,12 @@ received and dropped, resets, ``stalls``, loop period and lockstep waits in ms).
 
 Lockstep (``lockstep``, default on; :mod:`hexapod_ros.sim.lockstep`): after ``/clock(t)`` the
 sim steps on only once the 18 commands for ``t`` and the joint publisher's companion stamp on
-``hexapod/command_sync`` have arrived; after ``stall_timeout`` wall seconds without them (a node
-died) it counts a stall and free-runs on the last targets until commands come again, as it does
-before the pipeline is up (a companion and every command topic delivered). Pacing is from
-above, to wall time x ``real_time_factor`` (0: as fast as the commands come, lockstep only).
+``hexapod/command_sync`` have arrived (``command_delay`` 1: the commands for the tick
+before, those for ``t`` acting from the next tick); after ``stall_timeout`` wall seconds
+without them (a node died) it counts a stall and free-runs on the last targets until
+commands come again, as it does before the pipeline is up (a companion and every command
+topic delivered). Pacing is from above, to wall time x ``real_time_factor`` (0: as fast as the
+commands come, lockstep only).
 No timer drives the physics: the runner calls :meth:`SimNode.advance` between the executor's
 events (:mod:`hexapod_ros.nodes.runner`).
 
@@ -100,6 +102,9 @@ SPECS = (
               'arrived (false: free-running pacing)'),
     ParamSpec('stall_timeout', lockstep.STALL_TIMEOUT, "longest wait for a tick's commands "
               'before free-running on the last targets (counted as a stall)', 's', 0.01, 60.0),
+    ParamSpec('command_delay', lockstep.COMMAND_DELAY, 'in lockstep, the commands of a tick '
+              'act this many ticks later (1: the pipeline computes while the physics steps)',
+              'ticks', 0, lockstep.MAX_COMMAND_DELAY),
 )
 ACTUATOR_PARAMS = ('armature', 'joint_damping', 'joint_friction')
 
@@ -126,7 +131,8 @@ class SimNode(Node):
         clock_every = max(1, round(rate / float(v['clock_rate'])))
         self._loop = SimLoop(
             self.sim, start, time.monotonic, clock_every, float(v['real_time_factor']),
-            bool(v['lockstep']), float(v['stall_timeout']), after_step=self._publish,
+            bool(v['lockstep']), float(v['stall_timeout']),
+            command_delay=int(v['command_delay']), after_step=self._publish,
             after_reset=self._on_reset, after_stall=self._on_stall, after_sync=self._on_sync)
         self.bad_messages = self.commands_received = 0
         self._out = StatePublishers(self, urdf, clock_every,
@@ -166,6 +172,8 @@ class SimNode(Node):
             self.sim.torque_speed_limit = bool(v['torque_speed_limit'])
         if 'lockstep' in changed:
             self._loop.set_lockstep(bool(v['lockstep']))
+        if 'command_delay' in changed:
+            self._loop.set_command_delay(int(v['command_delay']))
         if 'real_time_factor' in changed:
             self._loop.set_real_time_factor(float(v['real_time_factor']))
         self._loop.stall_timeout = float(v['stall_timeout'])

@@ -6,29 +6,43 @@ multiple of the command period; no float drift). Time advances in ticks of ``clo
 control steps (the ``/clock`` period, 10 ms at the defaults: the command period). At each tick
 ``t`` the node publishes the state of ``t`` and then ``/clock(t)``; the control pipeline (gait
 -> IK -> joint publisher) answers with the 18 joint commands for ``t`` and, after them, a
-companion stamp ``t`` on ``hexapod/command_sync``. In lockstep the loop steps the physics from
-``t`` to the next tick only once the commands of ``t`` are complete (:class:`CommandGate`):
+companion stamp ``t`` on ``hexapod/command_sync``. The commands arrive as sets
+(:class:`CommandGate`); a set is complete once
 
-- a companion stamped ``>= t`` arrived, and
+- a companion newer than the last set's arrived, and
 - each of the 18 command topics delivered a value since the last complete set (DDS keeps the
   order within a topic, not across topics, so the companion alone does not prove that the 18
   values before it have been received).
+
+In lockstep the loop steps the physics from ``t`` to the next tick only once the set for
+``t - command_delay`` ticks is complete, and those values are the PID's targets over the tick:
+
+- ``command_delay`` 0 (the default): the commands computed from the state of ``t`` act from
+  ``t``, as if the pipeline took no time; each tick waits for the whole pipeline;
+- ``command_delay`` 1: they act from the next tick (a 10 ms sensing-to-actuation delay, as a
+  controller that writes its command at the start of the next cycle has). The pipeline then
+  computes the commands of ``t`` while the physics steps from ``t``: the tick waits only when
+  the pipeline takes longer than the physics, so the loop keeps its period and reaches a
+  higher real-time factor. Deterministic all the same: a set acts on its own tick, however
+  early it arrived, and the state of ``t + 1`` (joint states, odometry, IMU, contacts at a
+  tick, ``/clock``) is published only once the set for ``t`` is in, so the pipeline never
+  computes the commands of ``t`` from a later state. ``hexapod_reference --command-delay``
+  models the same. (The joint states between ticks go out as they are stepped; no node of
+  the pipeline reads them once the joint publisher's start-up ramp is done.)
 
 Modes:
 
 - *free-running* (``lockstep`` off; before the pipeline is up; after a stall): the loop steps
   when the pacing says so and the PID holds whatever targets it has (the start pose at first);
-- *synced*: once a companion has arrived and every one of the 18 command topics has delivered
-  (since the start, or since the last stall), the loop synchronises at its next tick; from
-  then on every tick waits for its commands. (A companion alone is not enough: DDS matches the
-  19 topics one by one, and a tick synchronised on while one of them is still unmatched
-  never completes: it stalled at start-up.)
+- *synced*: once a set has completed (since the start, or since the last stall), the loop
+  synchronises at its next tick; from then on every tick waits for its set. (A companion
+  alone is not enough: DDS matches the 19 topics one by one, and a tick synchronised on
+  while one of them is still unmatched never completes: it stalled at start-up.)
 
 A *stall* is a wait longer than ``stall_timeout`` wall seconds (the pipeline stopped: a node
 died): it is counted (``stalls``), reported through ``after_stall``, and the loop free-runs
-holding the last targets until the pipeline is up again (a restarted node: a companion and
-every command topic again). A stall is not an
-error of the sim: the robot holds, and resumes when commands come.
+holding the last targets until the pipeline is up again (a restarted node: a complete set
+again). A stall is not an error of the sim: the robot holds, and resumes when commands come.
 
 Pacing (:class:`~hexapod_ros.sim.pacing.Pacer`) is from above: a step never runs before its
 wall time at ``real_time_factor``. ``real_time_factor`` 0 means as fast as the pipeline allows,
@@ -41,8 +55,11 @@ Pure numpy; no ROS.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections import deque
+from collections.abc import Callable, Sequence
 from fractions import Fraction
+
+import numpy as np
 
 from hexapod_ros import names
 from hexapod_ros.sim.pacing import (
@@ -61,6 +78,11 @@ LOCKSTEP = True
 STALL_TIMEOUT = 0.5
 #: Pacing factor while free-running with ``real_time_factor`` 0.
 FREE_RUN_FACTOR = 1.0
+#: Default modelled command delay [ticks]: 0, the commands of ``t`` act from ``t``.
+COMMAND_DELAY = 0
+#: Longest modelled command delay [ticks] (with 2 the pipeline would compute the commands of
+#: ``t`` while the state of ``t + 1`` is out: which one it read would depend on the timing).
+MAX_COMMAND_DELAY = 1
 
 
 class StepClock:
@@ -90,31 +112,55 @@ class StepClock:
 
 
 class CommandGate:
-    """Which commands of the current tick have arrived (see the module docstring).
+    """The command sets that have arrived complete (see the module docstring).
+
+    A set is complete once a companion newer than the last set's has arrived and each of the
+    ``n`` command topics has delivered since the last set; it is kept with the companion's
+    stamp and the values the topics last delivered (a dropped value keeps the one before).
 
     :param n: number of command topics.
+    :param values: the values before any arrived (the start pose's targets) [rad].
+    :param keep: complete sets kept (the oldest go first).
     """
 
-    def __init__(self, n: int = names.NUM_JOINTS) -> None:
+    def __init__(self, n: int = names.NUM_JOINTS, values: Sequence[float] | None = None,
+                 keep: int = 8) -> None:
         self._n = int(n)
+        self.values = np.zeros(self._n) if values is None else np.array(values, float)
         self._delivered = [False] * self._n
         self._missing = self._n
+        self._sets: deque[tuple[int, np.ndarray]] = deque(maxlen=keep)
+        self._done: int | None = None  # the companion stamp of the last complete set [ns]
         #: Newest companion stamp seen [ns] (None before the first).
         self.latest: int | None = None
-        #: A companion arrived since :meth:`expect_resync` (it resynchronises the loop).
+        #: A set completed since :meth:`expect_resync` (it resynchronises the loop).
         self.resync = False
 
-    def delivered(self, i: int) -> None:
-        """Command topic ``i`` delivered a value (taken or dropped: it has spoken for the
-        tick)."""
+    def delivered(self, i: int, value: float | None = None) -> None:
+        """Command topic ``i`` delivered ``value`` [rad] (None: it was dropped, but it has
+        spoken for the set)."""
+        if value is not None:
+            self.values[i] = value
         if not self._delivered[i]:
             self._delivered[i] = True
             self._missing -= 1
+        self._complete()
 
     def companion(self, stamp_ns: int) -> None:
         """A companion stamp [ns] arrived."""
         if self.latest is None or stamp_ns > self.latest:
             self.latest = stamp_ns
+        self._complete()
+
+    def _complete(self) -> None:
+        if self._missing or self.latest is None:
+            return
+        if self._done is not None and self.latest <= self._done:
+            return  # no companion since the last set
+        self._done = self.latest
+        self._sets.append((self.latest, self.values.copy()))
+        self._delivered = [False] * self._n
+        self._missing = self._n
         self.resync = True
 
     @property
@@ -122,19 +168,33 @@ class CommandGate:
         """Command topics that have not delivered since the last complete set."""
         return self._missing
 
-    def complete(self, t_ns: int) -> bool:
-        """The commands of the tick at ``t_ns`` are all in."""
-        return self._missing == 0 and self.latest is not None and self.latest >= t_ns
+    @property
+    def newest(self) -> int | None:
+        """Stamp of the newest complete set [ns] (None: none kept)."""
+        return self._sets[-1][0] if self._sets else None
+
+    def ready(self, t_ns: int) -> bool:
+        """A complete set stamped ``>= t_ns`` is in."""
+        return bool(self._sets) and self._sets[-1][0] >= t_ns
+
+    def take(self, t_ns: int) -> np.ndarray:
+        """The values of the oldest complete set stamped ``>= t_ns`` (normally exactly
+        ``t_ns``), dropping it and every older one; call only when :meth:`ready`."""
+        while self._sets[0][0] < t_ns:
+            self._sets.popleft()
+        return self._sets.popleft()[1]
 
     def clear(self) -> None:
-        """Start collecting the next set."""
+        """Forget the complete sets and start collecting the next one (it needs a companion
+        newer than any seen)."""
+        self._sets.clear()
+        self._done = self.latest
         self._delivered = [False] * self._n
         self._missing = self._n
 
     def expect_resync(self) -> None:
-        """Only a companion arriving from now on resynchronises."""
+        """Only a set completed from now on resynchronises."""
         self.resync = False
-
 
 
 class SimLoop:
@@ -148,9 +208,12 @@ class SimLoop:
         come, while synced).
     :param lockstep: wait for each tick's commands (see the module docstring).
     :param stall_timeout: longest wait for a tick's commands [s of wall time], > 0.
+    :param command_delay: ticks between a tick and the one from which its commands act, 0 to
+        :data:`MAX_COMMAND_DELAY` (see the module docstring).
     :param window: wall seconds of step periods kept for :meth:`timing`.
     :param after_step: called with the step count after each step (publish the state; the
-        count is a multiple of ``clock_every`` at a tick).
+        count is a multiple of ``clock_every`` at a tick; synced with a ``command_delay``, a
+        tick's call comes once the set for the tick before it is in).
     :param after_reset: called with the reason after a step that diverged and was reset to the
         start pose (:meth:`StartPose.recover`); ``after_step`` follows.
     :param after_stall: called with the tick's time [ns] when a wait timed out.
@@ -168,6 +231,7 @@ class SimLoop:
         stall_timeout: float = STALL_TIMEOUT,
         window: float = LOOP_WINDOW,
         *,
+        command_delay: int = COMMAND_DELAY,
         after_step: Callable[[int], None] = lambda steps: None,
         after_reset: Callable[[str], None] = lambda reason: None,
         after_stall: Callable[[int], None] = lambda t_ns: None,
@@ -184,7 +248,8 @@ class SimLoop:
         self.resets = 0
         self.stalls = 0
         self.synced = False
-        self.gate = CommandGate()
+        self.gate = CommandGate(values=sim.targets)
+        self.command_delay = check_command_delay(command_delay)
         self.lockstep = bool(lockstep)
         self.stall_timeout = _positive(stall_timeout, 'stall_timeout')
         self.real_time_factor = _factor(real_time_factor, self.lockstep)
@@ -193,6 +258,7 @@ class SimLoop:
         self._pending = sim.targets
         self._dirty = False
         self._released = -1  # the tick (step count) whose commands were taken
+        self._held: int | None = None  # a tick whose state is not yet published
         self._wait_start: float | None = None
         now = clock()
         self.pacer = Pacer(sim.hm.control_period, self._pace_factor())
@@ -213,12 +279,13 @@ class SimLoop:
         return self.real_time_factor == 0.0 and self.synced
 
     def command(self, i: int, value: float | None) -> None:
-        """Joint ``i``'s command [rad] arrived (``None``: it arrived and was dropped); the
-        target is applied before the next step."""
-        if value is not None:
+        """Joint ``i``'s command [rad] arrived (``None``: it arrived and was dropped). Synced,
+        it acts with its set, from the tick the set is for plus ``command_delay``; else it is
+        the target of the next step."""
+        if value is not None and not self.synced:
             self._pending[i] = value
             self._dirty = True
-        self.gate.delivered(i)
+        self.gate.delivered(i, value)
 
     def companion(self, stamp_ns: int) -> bool:
         """A companion stamp arrived [ns]; False (and ignored) if it lies in the sim's future:
@@ -237,11 +304,21 @@ class SimLoop:
         self.waits.clear()
 
     def set_lockstep(self, lockstep: bool) -> None:
-        """Switch lockstep on (it syncs at the next companion) or off (free-running now)."""
+        """Switch lockstep on (it syncs at the next complete set) or off (free-running now)."""
         if not lockstep:
             _factor(self.real_time_factor, False)
         self.lockstep = bool(lockstep)
+        self._unsync()
+
+    def set_command_delay(self, command_delay: int) -> None:
+        """Model a new command delay [ticks]; the loop free-runs and syncs again at the next
+        complete set."""
+        self.command_delay = check_command_delay(command_delay)
+        self._unsync()
+
+    def _unsync(self) -> None:
         self.synced = False
+        self._publish_held()
         self._wait_start = None
         self.gate.expect_resync()
         self._repace()
@@ -272,22 +349,23 @@ class SimLoop:
         if not self.lockstep or self._released == self.steps:
             return None
         if not self.synced:
-            if not (self.gate.resync and self.gate.missing == 0):
-                # Free-running until a companion has come and every command topic has
-                # delivered since the start or the last stall: the 19 topics match one by one,
-                # and a tick synchronised on while one is still unmatched never completes.
+            if not self.gate.resync:
+                # Free-running until a complete set (a companion, and every command topic
+                # delivered) has come since the start or the last stall: the 19 topics match
+                # one by one, and a tick synchronised on while one is still unmatched never
+                # completes.
                 return None
             self.synced = True
             self.gate.expect_resync()
-            if self.gate.latest is None or self.gate.latest < self.time_ns:
-                self.gate.clear()  # what came was for earlier ticks: only this tick's counts
-            # else this tick's answer is already in (one process: the pipeline ran between)
             self._after_sync(self.time_ns)
-        if self.gate.complete(self.time_ns):
+        wanted = self.time.ns(self.steps - self.command_delay * self.clock_every)
+        if self.gate.ready(wanted):
             self.waits.record(0.0 if self._wait_start is None else now - self._wait_start)
             self._wait_start = None
             self._released = self.steps
-            self.gate.clear()
+            self._pending = self.gate.take(wanted).copy()
+            self._dirty = True
+            self._publish_held()
             return None
         if self._wait_start is None:
             self._wait_start = now
@@ -300,6 +378,7 @@ class SimLoop:
         self.gate.expect_resync()
         self.gate.clear()  # a restarted publisher's topics must each deliver again
         self._repace()
+        self._publish_held()
         self._after_stall(self.time_ns)
         return None
 
@@ -317,7 +396,15 @@ class SimLoop:
             self._pending = self.sim.targets  # the start pose, held until new commands
             self.pacer.anchor(self.clock(), self.time.seconds(self.steps))
             self._after_reset(reason)
-        self._after_step(self.steps)
+        if self.synced and self.command_delay and self.steps % self.clock_every == 0:
+            self._held = self.steps  # published once the set before it is in (see _tick)
+        else:
+            self._after_step(self.steps)
+
+    def _publish_held(self) -> None:
+        if self._held is not None:
+            steps, self._held = self._held, None
+            self._after_step(steps)
 
     def _pace_factor(self) -> float:
         return self.real_time_factor if self.real_time_factor > 0.0 else FREE_RUN_FACTOR
@@ -355,7 +442,17 @@ class SimLoop:
             'command_wait_samples': waits,
             'stalls': self.stalls,
             'synced': int(self.synced),
+            'command_delay': self.command_delay,
         }
+
+
+def check_command_delay(command_delay: int) -> int:
+    """The command delay, checked: a whole number of ticks in 0..MAX_COMMAND_DELAY."""
+    d = int(command_delay)
+    if d != command_delay or not 0 <= d <= MAX_COMMAND_DELAY:
+        raise ValueError(f'command_delay must be a whole number of ticks in '
+                         f'0..{MAX_COMMAND_DELAY}, got {command_delay}')
+    return d
 
 
 def _positive(value: float, what: str) -> float:

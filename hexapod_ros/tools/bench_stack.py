@@ -26,6 +26,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 from hexapod_ros import names
+from hexapod_ros.sim import lockstep as lockstep_rules
 from hexapod_ros.tools import reproduce
 from hexapod_ros.tools.benchmark import DiagnosticsLog, cpu_percent, rss_bytes
 
@@ -175,13 +176,15 @@ class StackFigures:
 
 
 def stack_at_real_time(cpu_window: float, latency_trials: int,
-                       single_process: bool = False, lockstep: bool = True) -> StackFigures:
+                       single_process: bool = False, lockstep: bool = True,
+                       command_delay: int = lockstep_rules.COMMAND_DELAY) -> StackFigures:
     """All five nodes at real time (in their own processes, or in one; in lockstep or
-    free-running): CPU and memory while walking forward, the loop timing from the sim's
-    diagnostics, then (idle) the parameter-to-command latency (``latency_trials`` 0: not
-    measured)."""
+    free-running; with the sim's ``command_delay``): CPU and memory while walking forward, the
+    loop timing from the sim's diagnostics, then (idle) the parameter-to-command latency
+    (``latency_trials`` 0: not measured)."""
     name = 'hexapod_benchmark_one' if single_process else 'hexapod_benchmark'
-    overrides = {names.SIM_NODE: {'real_time_factor': 1.0, 'lockstep': lockstep}}
+    overrides = {names.SIM_NODE: {'real_time_factor': 1.0, 'lockstep': lockstep,
+                                  'command_delay': command_delay}}
     with _stack(('clock',), name, overrides=overrides, single_process=single_process) as (
             stack, probe, diag):
         watch = CommandWatch(probe)
@@ -201,12 +204,15 @@ def stack_at_real_time(cpu_window: float, latency_trials: int,
 
 
 def walk_against_reference(real_time_factor: float = 0.0, busy: int = 0, lockstep: bool = True,
-                           single_process: bool = False) -> tuple[reproduce.Comparison, float]:
-    """The :data:`WALK` on a fresh stack against the reference, with ``busy`` busy processes
-    beside it; returns the comparison and the achieved real-time factor while walking (median
-    of the sim's ``/diagnostics`` readings)."""
+                           single_process: bool = False,
+                           command_delay: int = lockstep_rules.COMMAND_DELAY
+                           ) -> tuple[reproduce.Comparison, float]:
+    """The :data:`WALK` on a fresh stack against the reference (which models the sim's
+    ``command_delay``), with ``busy`` busy processes beside it; returns the comparison and the
+    achieved real-time factor while walking (median of the sim's ``/diagnostics`` readings)."""
     gait, motion, seconds = WALK
-    overrides = {names.SIM_NODE: {'real_time_factor': real_time_factor, 'lockstep': lockstep}}
+    overrides = {names.SIM_NODE: {'real_time_factor': real_time_factor, 'lockstep': lockstep,
+                                  'command_delay': command_delay}}
     with busy_processes(busy), _stack(WALK_TOPICS, 'hexapod_benchmark_walk',
                                       overrides=overrides, single_process=single_process) as (
             _, probe, diag):
@@ -217,9 +223,11 @@ def walk_against_reference(real_time_factor: float = 0.0, busy: int = 0, lockste
         return comparison, statistics.median(rtf) if rtf else float('nan')
 
 
-def fastest_walk(single_process: bool = False) -> tuple[reproduce.Comparison, float]:
+def fastest_walk(single_process: bool = False, command_delay: int = lockstep_rules.COMMAND_DELAY
+                 ) -> tuple[reproduce.Comparison, float]:
     """The :data:`WALK` in lockstep at ``real_time_factor`` 0 (as fast as the pipeline goes)."""
-    return walk_against_reference(0.0, single_process=single_process)
+    return walk_against_reference(0.0, single_process=single_process,
+                                  command_delay=command_delay)
 
 
 @contextmanager

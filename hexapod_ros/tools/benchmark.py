@@ -333,6 +333,19 @@ def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
     rows.append(Row('free_running_jitter_p99_ms', '300 Hz loop jitter p99, free-running',
                     free.diagnostics['loop_jitter_p99_ms'], 'ms',
                     'lockstep false: the steps wait for no command'))
+    log('benchmark: the stack at real time with command_delay 1 ...')
+    delayed = bs.stack_at_real_time(window, 0, command_delay=1).diagnostics
+    how = 'lockstep, command_delay 1: the commands of a tick act from the next'
+    rows += [
+        Row('delay_stack_rtf', 'achieved real-time factor, command_delay 1 (asked 1)',
+            delayed['achieved_real_time_factor'], 'x', how),
+        Row('delay_jitter_p50_ms', '300 Hz loop jitter p50, command_delay 1',
+            delayed['loop_jitter_p50_ms'], 'ms', '|period - target|'),
+        Row('delay_jitter_p99_ms', '300 Hz loop jitter p99, command_delay 1',
+            delayed['loop_jitter_p99_ms'], 'ms', '|period - target|'),
+        Row('delay_command_wait_p99_ms', 'lockstep wait for commands p99, command_delay 1',
+            delayed['command_wait_p99_ms'], 'ms', 'state published -> the set before it in'),
+    ]
     log('benchmark: the stack in one process at real time ...')
     one = bs.stack_at_real_time(window, 0, single_process=True)
     rows += [
@@ -351,6 +364,13 @@ def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
         Row('single_process_max_rtf', 'highest real-time factor, --single-process', fastest_one,
             'x', 'as above'),
         *comparison_rows('reference', 'lockstep, fastest', comparison),
+    ]
+    log('benchmark: the fastest lockstep walk with command_delay 1 ...')
+    comparison, fastest = bs.fastest_walk(command_delay=1)
+    rows += [
+        Row('delay_max_rtf', 'highest real-time factor, stack in lockstep, command_delay 1',
+            fastest, 'x', 'asked 0; tripod walking; median of /diagnostics readings'),
+        *comparison_rows('delay_reference', 'command_delay 1, fastest', comparison)[1:],
     ]
     for lockstep in (True, False):
         mode = 'lockstep' if lockstep else 'free-running'

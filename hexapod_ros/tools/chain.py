@@ -29,7 +29,9 @@ each tick :meth:`Chain.tick` does, in the nodes' order:
    (:class:`~hexapod_ros.core.load_compensation.CommandCompensation` at the stamp, with the
    feet over the ground estimates and the sim's kp and armature);
 4. joint publisher: the 18 angles pass on (its start-up ramp acts only while the robot stands
-   in the pose it already holds, so it is not modelled); ``Simulation.set_targets``.
+   in the pose it already holds, so it is not modelled); ``Simulation.set_targets``, or, with
+   a ``command_delay`` of d ticks, the commands of the tick d ticks before (the sim's
+   ``command_delay``: the targets stay the start angles over the first d ticks).
 
 The caller then runs the physics to the next tick (``control_rate / clock_rate`` control
 steps). The defaults are the nodes' own: the gait engine's keyword defaults (the ``/gait``
@@ -45,6 +47,7 @@ simulation; no ROS.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,6 +61,7 @@ from hexapod_ros.core.gait_timing import TickClock
 from hexapod_ros.core.kinematics import Kinematics
 from hexapod_ros.core.load_compensation import LOAD_COMPENSATION, CommandCompensation
 from hexapod_ros.core.posture_blend import PoseBlend
+from hexapod_ros.sim import lockstep
 from hexapod_ros.sim.simulation import Simulation
 
 
@@ -92,6 +96,8 @@ class Chain:
         ``level_ki``, ``height_rate`` (default :class:`LevelParams`).
     :param load_compensation: ``/ik load_compensation``; :param kp: the sim's kp [N m/rad];
         :param armature: the sim's joint armature [kg m^2] (both as the IK node follows them).
+    :param command_delay: ticks before a tick's commands act (``/mujoco_sim command_delay``:
+        the sim holds the targets it had until then; the start angles at first).
     """
 
     def __init__(
@@ -106,6 +112,7 @@ class Chain:
         load_compensation: bool = LOAD_COMPENSATION,
         kp: float | None = None,
         armature: float | None = None,
+        command_delay: int = lockstep.COMMAND_DELAY,
     ) -> None:
         self.kin = kin
         self.engine = engine
@@ -118,6 +125,8 @@ class Chain:
         self._angles = np.array(start_angles, dtype=float).reshape(names.NUM_LEGS, 3)
         self._quat: np.ndarray | None = None
         self._last_stamp: float | None = None
+        self._delay = lockstep.check_command_delay(command_delay)
+        self._queue: deque[np.ndarray] = deque()
 
     def sense(self, sim: Simulation, t: float) -> None:
         """What the sim publishes of its state at ``t`` [s] before ``/clock(t)``: foot forces,
@@ -148,5 +157,7 @@ class Chain:
         result = self.kin.solve(feet, pose[:3], pose[3:])
         self._angles = result.angles_or(self._angles)
         command = self.compensation.command(self._angles, feet, pose[:3], pose[3:], t, ground)
-        sim.set_targets(command.reshape(-1))
+        self._queue.append(command.reshape(-1))
+        if len(self._queue) > self._delay:
+            sim.set_targets(self._queue.popleft())
         return TickOutput(feet, ground, pose, command, bool(result.all_ok), dt is not None)

@@ -19,7 +19,8 @@ period (``clock_rate`` 100 Hz: 10 ms of sim time); at each tick ``t_k``
 4. joint publisher: passes the 18 angles on (its start-up ramp acts only while the robot stands
    in the pose it already holds, so it is not modelled);
 5. sim: ``Simulation.set_targets``, then the physics from ``t_k`` to ``t_k + 10 ms``:
-   ``control_rate / clock_rate`` = 3 control steps at 300 Hz, the PID torque held over each.
+   ``control_rate / clock_rate`` = 3 control steps at 300 Hz, the PID torque held over each
+   (``command_delay`` d > 0, as the sim node's: the commands of ``t_(k-d)``).
 
 The robot starts in the standing pose (:func:`hexapod_ros.core.stance.standing_angles`, put on the
 floor by ``Simulation.reset`` as the sim node's ``standing`` start pose), stands for
@@ -45,7 +46,7 @@ armature, the torque-speed limit on); ``model_options`` and ``torque_speed_limit
 Command line: ``hexapod_reference --gait tripod --motion forward --seconds 8 --gains paper``
 (``--armature``, ``--joint-damping``, ``--joint-friction``, ``--no-torque-speed-limit``,
 ``--load-compensation``, ``--no-adaptive-touchdown``, ``--no-level-body``, ``--terrain``,
-``--json``; ``hexapod_reference --help``).
+``--command-delay``, ``--json``; ``hexapod_reference --help``).
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ from hexapod_ros.core.pid import PAPER_GAINS, PIDGains
 from hexapod_ros.core.stance import standing_angles
 from hexapod_ros.core.teleop import MOTIONS, twist_command
 from hexapod_ros.launch_plan import node_sections
-from hexapod_ros.sim import actuator
+from hexapod_ros.sim import actuator, lockstep
 from hexapod_ros.sim.model import DEFAULT_CONTROL_RATE, build_model
 from hexapod_ros.sim.simulation import Simulation
 from hexapod_ros.sim.terrain import TERRAINS, Terrain
@@ -323,6 +324,7 @@ def run_reference(
     stance_radius: float = DEFAULT_STANCE_RADIUS,
     control_rate: float = DEFAULT_CONTROL_RATE,
     clock_rate: float = DEFAULT_CLOCK_RATE,
+    command_delay: int = lockstep.COMMAND_DELAY,
     model_options: Mapping[str, object] | None = None,
     torque_speed_limit: bool = actuator.TORQUE_SPEED_LIMIT,
     load_compensation: bool = LOAD_COMPENSATION,
@@ -359,6 +361,8 @@ def run_reference(
         node's, on).
     :param terrain: the course on the floor (:class:`hexapod_ros.sim.terrain.Terrain` or its
         kind, as the sim node's ``terrain``); ``None``: the flat floor.
+    :param command_delay: ticks before a tick's commands act, as the sim node's
+        ``command_delay`` (default its default, 0).
     :param keep_trace: also return the recorded series.
     :raises ValueError: an unknown gait or motion, or rates that do not divide.
     :raises SimulationDiverged: the physics diverged.
@@ -413,7 +417,7 @@ def run_reference(
     # the IK node follows them).
     chain = Chain(kin, engine, start, np.array([0.0, 0.0, body_height, 0.0, 0.0, 0.0]),
                   level_body=level_body, load_compensation=load_compensation, kp=pid.kp,
-                  armature=hm.actuator.armature)
+                  armature=hm.actuator.armature, command_delay=command_delay)
 
     tick = 1.0 / clock_rate
     n_stand = round(stand_seconds / tick)
@@ -471,6 +475,7 @@ def run_reference(
         'stance_radius': float(stance_radius),
         'control_rate': float(control_rate),
         'clock_rate': float(clock_rate),
+        'command_delay': int(command_delay),
         'twist': twist.tolist(),
         'armature': hm.actuator.armature,
         'joint_damping': hm.actuator.joint_damping,
@@ -785,6 +790,13 @@ def build_parser() -> argparse.ArgumentParser:
         choices=TERRAINS,
         help='the course on the floor, with its default slope / height (default flat)',
     )
+    ap.add_argument(
+        '--command-delay',
+        type=int,
+        default=lockstep.COMMAND_DELAY,
+        help="ticks before a tick's commands act, as /mujoco_sim command_delay "
+        f'(0..{lockstep.MAX_COMMAND_DELAY}, default {lockstep.COMMAND_DELAY})',
+    )
     ap.add_argument('--json', action='store_true', help='print the result as JSON')
     return ap
 
@@ -814,6 +826,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             adaptive_touchdown=args.adaptive_touchdown,
             level_body=args.level_body,
             terrain=None if args.terrain == 'flat' else args.terrain,
+            command_delay=args.command_delay,
         )
     except (ValueError, FileNotFoundError, SimulationDiverged) as exc:
         print(f'{PROG}: {exc}', file=sys.stderr)

@@ -33,6 +33,7 @@ from hexapod_ros.core.gait import GaitEngine
 from hexapod_ros.core.gait.params import DEFAULT_CYCLE_TIME
 from hexapod_ros.core.kinematics import DEFAULT_STANCE_RADIUS, Kinematics
 from hexapod_ros.core.robot_model import default_geometry
+from hexapod_ros.sim import lockstep
 from hexapod_ros.tools import reference as ref
 
 #: The limits on the stack against the reference (distance, heading, apex).
@@ -194,25 +195,28 @@ def measure_walk(trace: ref.ReferenceTrace, gait: str, motion: str, t_command: f
 
 
 def reference_for(gait: str, motion: str, seconds: float, t_command: float,
-                  gains: str = 'paper', cycle_time: float | None = None
-                  ) -> ref.ReferenceMetrics:
-    """The reference run of the same walk, its command on the same tick."""
+                  gains: str = 'paper', cycle_time: float | None = None,
+                  command_delay: int = lockstep.COMMAND_DELAY) -> ref.ReferenceMetrics:
+    """The reference run of the same walk, its command on the same tick (``command_delay``:
+    the sim's)."""
     tick = 1.0 / ref.DEFAULT_CLOCK_RATE
     stand = round(t_command / tick) * tick
     if not math.isclose(stand, t_command, abs_tol=1e-6):
         raise ValueError(f't_command {t_command} s is not on a tick')
     return ref.run_reference(gait, motion, seconds, gains, stand_seconds=stand,
-                             cycle_time=cycle_time).metrics
+                             cycle_time=cycle_time, command_delay=command_delay).metrics
 
 
 def compare(probe, gait: str, motion: str, seconds: float, gains: str = 'paper',
             cycle_time: float | None = None) -> Comparison:
     """:func:`walk` on the running stack, measured, against :func:`reference_for` it
-    (``cycle_time`` [s]: set on ``/gait`` and given to the reference; ``None``: the default)."""
+    (``cycle_time`` [s]: set on ``/gait`` and given to the reference; ``None``: the default;
+    the reference models the sim's ``command_delay``, read from it)."""
+    delay = int(probe.get_param(names.SIM_NODE, 'command_delay'))
     trace, t_command = walk(probe, gait, motion, seconds, cycle_time=cycle_time)
     stack = measure_walk(trace, gait, motion, t_command, cycle_time)
-    return Comparison(stack, reference_for(gait, motion, seconds, t_command, gains, cycle_time),
-                      t_command)
+    reference = reference_for(gait, motion, seconds, t_command, gains, cycle_time, delay)
+    return Comparison(stack, reference, t_command)
 
 
 #: The later starts :func:`start_sensitivity` tries, after :data:`SENSITIVITY_STAND` [s].
