@@ -11,6 +11,7 @@ the demo's default pace, real time; the figures are judged against sim time.
 
 from __future__ import annotations
 
+import collections
 import json
 import os
 import subprocess
@@ -176,14 +177,18 @@ def test_bag_decodes_with_its_embedded_definitions(bag):
 )
 def test_bag_holds_every_sim_message(bag, topic, rate):
     """The sim publishes these at a fixed rate of sim time: the bag must hold rate x duration
-    of them (the observer lost none)."""
+    of them (the observer lost none). Only the start's stamp may come more than once (the sim
+    sends the state of t = 0 again until the pipeline is up)."""
     topics, schedule = bag
     t = topics[topic]['log_times']
     hz = schedule['settings'][rate]
+    stamps = sorted(set(t))
+    repeated = sorted(x for x, n in collections.Counter(t).items() if n > 1)
+    assert repeated in ([], [min(t)]), f'{topic}: stamps sent twice after the start: {repeated}'
     expected = round((t[-1] - t[0]) * 1e-9 * hz) + 1
-    assert abs(len(t) - expected) <= 0.002 * expected, (
-        f'{topic}: {len(t)} messages over {(t[-1] - t[0]) * 1e-9:.2f} s of sim time, expected '
-        f'{expected} at {hz:g} Hz')
+    assert abs(len(stamps) - expected) <= 0.002 * expected, (
+        f'{topic}: {len(stamps)} stamps over {(t[-1] - t[0]) * 1e-9:.2f} s of sim time, '
+        f'expected {expected} at {hz:g} Hz')
 
 
 def test_bag_lost_no_command(bag):

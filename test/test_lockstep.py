@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hexapod_ros import names
-from hexapod_ros.sim.lockstep import CommandGate, SimLoop, StepClock
+from hexapod_ros.sim.lockstep import START_SETTLE, CommandGate, SimLoop, StepClock
 from hexapod_ros.sim.simulation import Simulation
 from hexapod_ros.sim.start_pose import StartPose
 
@@ -31,7 +31,9 @@ class WallClock:
 class Rig:
     """A loop on the standing robot, what it reported, and helpers to drive it."""
 
-    def __init__(self, hm, rtf: float = 1.0, lockstep: bool = True, delay: int = 0) -> None:
+    def __init__(self, hm, rtf: float = 1.0, lockstep: bool = True, delay: int = 0,
+                 start: float = 0.0) -> None:
+        self.subscribers = 0  # what the loop sees of the state topics' subscriptions
         self.sim = Simulation(hm)
         self.start = StartPose('standing', hm.geometry)
         self.start.apply(self.sim)
@@ -44,7 +46,7 @@ class Rig:
             self.sim, self.start, self.wall, EVERY, rtf, lockstep, STALL,
             after_step=self.published.append, after_reset=self.resets.append,
             after_stall=self.stalled.append, after_sync=self.synced.append,
-            command_delay=delay)
+            command_delay=delay, start_timeout=start, subscribers=lambda: self.subscribers)
 
     def run_for(self, seconds: float, dt: float = 0.001) -> None:
         """Advance the wall clock in ``dt`` steps, calling ``advance`` after each."""
@@ -131,6 +133,58 @@ def test_free_running_keeps_the_sim_at_wall_time(hm) -> None:
     timing = rig.loop.timing()
     assert timing['achieved_real_time_factor'] == pytest.approx(1.0, rel=0.01)
     assert timing['loop_jitter_p99_ms'] <= 1.0, f'1 ms wall steps: jitter {timing}'
+
+
+def test_at_start_the_loop_waits_at_zero_sending_its_state_until_the_first_set(hm) -> None:
+    rig = Rig(hm, start=5.0)
+    rig.run_for(0.5)
+    assert rig.loop.steps == 0 and rig.loop.starting and not rig.loop.synced, (
+        f'before the pipeline is up the sim must stay at t = 0, ran {rig.loop.steps} steps')
+    assert rig.published == [0] * len(rig.published) and 45 <= len(rig.published) <= 51, (
+        f'the state of t = 0 goes out once a tick period (50 in 0.5 s): {len(rig.published)}')
+    np.testing.assert_allclose(rig.sim.targets, rig.start.angles.reshape(-1),
+                               err_msg='holding the start pose')
+    rig.send(rig.sim.targets + 0.01)  # the pipeline's answer to t = 0
+    rig.run_for(START_SETTLE - 0.1)
+    assert rig.loop.steps == 0, 'answered: it settles at t = 0 before it steps'
+    rig.run_for(0.2)
+    assert rig.synced == [0] and rig.loop.steps == EVERY, (
+        f'synchronised at t = 0 by the first set, one tick per set: {rig.synced}, '
+        f'{rig.loop.steps} steps')
+    assert rig.loop.stalls == 0 and not rig.loop.starting
+
+
+def test_the_start_settles_after_the_last_new_subscriber(hm) -> None:
+    rig = Rig(hm, start=10.0)
+    rig.send()
+    rig.run_for(START_SETTLE - 0.2)
+    rig.subscribers += 1  # a sensor subscription matched late
+    rig.run_for(START_SETTLE - 0.1)
+    assert rig.loop.steps == 0 and rig.loop.starting, (
+        'a subscriber joined: the start waits on for another settle time')
+    rig.run_for(0.2)
+    assert rig.loop.synced and rig.synced == [0], rig.synced
+
+
+def test_a_start_wait_times_out_into_free_running(hm) -> None:
+    rig = Rig(hm, start=0.2)
+    rig.run_for(0.5)
+    assert not rig.loop.starting and not rig.loop.synced and rig.loop.stalls == 0
+    assert 85 <= rig.loop.steps <= 91, (
+        f'after 0.2 s at t = 0 the sim free-runs at real time: {rig.loop.steps} steps in 0.3 s')
+
+
+def test_with_a_command_delay_the_start_pose_acts_over_the_first_tick(hm) -> None:
+    rig = Rig(hm, delay=1, start=5.0)
+    base = rig.sim.targets
+    rig.run_for(0.05)
+    rig.send(base + 0.01)  # the set for t = 0
+    rig.run_until(lambda: rig.loop.steps >= 1, START_SETTLE + 0.1)
+    assert rig.loop.synced and rig.loop.steps == 1
+    np.testing.assert_allclose(rig.sim.targets, base, err_msg='no set before t = 0')
+    rig.run_until(lambda: rig.loop.steps > EVERY, 0.1)
+    np.testing.assert_allclose(rig.sim.targets, rig.sim.limits.clip(base + 0.01),
+                               err_msg='the set for t = 0 acts from the second tick')
 
 
 def test_start_up_free_runs_until_the_first_companion(rig) -> None:

@@ -35,8 +35,9 @@ WALK = 8.0  # [s] of sim time, as hexapod_reference's default
 
 
 def test_start_up_does_not_deadlock(tmp_path):
-    """The sim alone free-runs holding the start pose; the control nodes started after it
-    synchronise it."""
+    """The sim alone waits at t = 0, publishing /clock(0) and the state of t = 0 and holding
+    the start pose; the control nodes started after it synchronise it at t = 0, so the run
+    starts as the reference does however long they took."""
     init_ros()
     stack = Stack(nodes=ALL_NODES, log_dir=tmp_path,
                   overrides={names.SIM_NODE: {'real_time_factor': 0.0}})
@@ -44,23 +45,58 @@ def test_start_up_does_not_deadlock(tmp_path):
     diag = DiagnosticsLog(probe)
     try:
         stack.start(names.SIM_NODE)
-        t0 = probe.wait_sim(1.0, timeout=60.0)  # /clock runs without any command
-        probe.wait_sim(1.0)
-        z = np.array([s.xyz[2] for s in probe.odom_since(t0)])
-        assert z.size > 50 and z.max() - z.min() < 0.005, (
-            f'alone, the sim should hold the start pose (base height steady within 5 mm), '
-            f'ranged {z.min():.4f}..{z.max():.4f} m over {z.size} samples')
-        assert diag.wait_next(probe)['synced'] == 0, 'without commands the sim free-runs'
+        probe.wait_for(lambda: probe.sim_time is not None and len(probe.odom) > 20, 60.0,
+                       '/clock(0) and the state of t = 0, again and again')
+        probe.spin_for(1.0)
+        z = np.array([s.xyz[2] for s in probe.odom])
+        assert probe.sim_time == 0.0 and {s.t for s in probe.odom} == {0.0}, (
+            f'alone, the sim should wait at t = 0: /clock at {probe.sim_time}')
+        assert z.max() - z.min() < 1e-9, f'holding the start pose: z {z.min()}..{z.max()}'
+        assert diag.wait_next(probe)['synced'] == 0, 'without commands the sim is not synced'
         stack.start()  # the four control nodes
         diag.wait_until(probe, lambda v: v.get('synced') == 1, 90.0,
                         'the sim to synchronise with the command stream')
-        t1 = probe.wait_sim(0.0)
         probe.wait_sim(2.0)
         status = diag.wait_next(probe)
         assert status['stalls'] == 0, f'no stall at start-up: {status}'
-        assert probe.sim_time >= t1 + 2.0
         log = stack.log(names.SIM_NODE)
-        assert re.search(r'lockstep: in step with the commands from t=', log), log[-2000:]
+        assert re.search(r'lockstep: in step with the commands from t=0\.000 s', log), (
+            'the first set synchronises the sim at t = 0: ' + log[-2000:])
+        assert_alive(stack)
+    finally:
+        probe.destroy_node()
+        stack.stop()
+
+
+def test_with_a_command_delay_the_stack_reproduces_the_reference_with_it(tmp_path):
+    """``command_delay`` 1 (a tick's commands act from the next tick; the pipeline computes
+    while the physics steps): a fresh stack at the fastest setting reports the delay, stays in
+    step without a stall, and walks the reference that models the same delay to a millionth
+    of its distance (measured: 1e-15 m), where the undelayed reference lies 3e-5 to 3e-4
+    away (the delay itself, each set acting on its own tick, is held by test_lockstep)."""
+    init_ros()
+    overrides = {names.SIM_NODE: {'real_time_factor': 0.0, 'command_delay': 1}}
+    stack = Stack(nodes=ALL_NODES, log_dir=tmp_path, overrides=overrides)
+    probe = Probe(topics=('odom', 'clock', 'joint_states', 'feet'), name='delay_probe')
+    diag = DiagnosticsLog(probe)
+    try:
+        stack.start()
+        probe.wait_ready()
+        status = diag.wait_until(probe, lambda v: v.get('synced') == 1, 90.0,
+                                 'the sim to synchronise with the command stream')
+        assert status['command_delay'] == 1, f'the sim reports its delay: {status}'
+        probe.wait_sim(2.0)
+        comparison = reproduce.compare(probe, 'tripod', 'forward', WALK)
+        assert not comparison.problems(), '; '.join(comparison.problems())
+        undelayed = reproduce.reference_for('tripod', 'forward', WALK, comparison.t_command)
+        stack_d, ref_d = comparison.stack.distance, comparison.reference.distance
+        apart = abs(undelayed.distance - ref_d) / ref_d
+        assert abs(stack_d - ref_d) / ref_d < 1e-6 < apart, (
+            f'with command_delay 1 the stack should walk the delayed reference to 1e-6, and '
+            f'the undelayed one lie further: {stack_d:.9f} m against {ref_d:.9f} m (the '
+            f'undelayed reference: {undelayed.distance:.9f} m, {apart:.1e} away)')
+        status = diag.wait_next(probe)
+        assert status['stalls'] == 0 and status['synced'] == 1, f'in step, no stall: {status}'
         assert_alive(stack)
     finally:
         probe.destroy_node()
@@ -78,37 +114,3 @@ def test_the_stack_reproduces_the_core_only_reference(stack, motion):
         f'a real walk: {comparison.stack}')
     probe.wait_sim(2.0)  # stopped, standing again for the next walk
     assert_alive(s)
-
-
-def test_with_a_command_delay_the_stack_reproduces_the_reference_with_it(tmp_path):
-    """``command_delay`` 1 (a tick's commands act from the next tick; the pipeline computes
-    while the physics steps): a fresh stack at the fastest setting reports the delay, stays in
-    step without a stall, and reproduces the reference that models the same delay within the
-    limits above (measured in 5 walks: 4e-9 to 0.13 % of the distance, where without the
-    delay a fresh stack gives 3e-9; the delay itself, each set acting on its own tick, is
-    held by test_lockstep)."""
-    init_ros()
-    overrides = {names.SIM_NODE: {'real_time_factor': 0.0, 'command_delay': 1}}
-    stack = Stack(nodes=ALL_NODES, log_dir=tmp_path, overrides=overrides)
-    probe = Probe(topics=('odom', 'clock', 'joint_states', 'feet'), name='delay_probe')
-    diag = DiagnosticsLog(probe)
-    try:
-        stack.start()
-        probe.wait_ready()
-        status = diag.wait_until(probe, lambda v: v.get('synced') == 1, 90.0,
-                                 'the sim to synchronise with the command stream')
-        assert status['command_delay'] == 1, f'the sim reports its delay: {status}'
-        probe.wait_sim(2.0)
-        comparison = reproduce.compare(probe, 'tripod', 'forward', WALK)
-        assert not comparison.problems(), (
-            'tripod forward with command_delay 1 should reproduce hexapod_reference '
-            '--command-delay 1: ' + '; '.join(comparison.problems())
-            + f' ({comparison.summary()})')
-        assert comparison.stack.falls == 0 and comparison.stack.apex_swings >= 30, (
-            f'a real walk: {comparison.stack}')
-        status = diag.wait_next(probe)
-        assert status['stalls'] == 0 and status['synced'] == 1, f'in step, no stall: {status}'
-        assert_alive(stack)
-    finally:
-        probe.destroy_node()
-        stack.stop()

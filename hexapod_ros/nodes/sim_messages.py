@@ -139,6 +139,13 @@ class StatePublishers:
                 f'{names.ODOM_FRAME} -> {names.BASE_LINK} on {names.TF_TOPIC}; odometry is on '
                 f'{names.ODOM_TOPIC}')
 
+    def subscribers(self) -> int:
+        """Subscriptions matched to the state topics (joint states, tick joint states,
+        ``/clock``, odometry, IMU, foot contacts), counted together."""
+        return sum(p.get_subscription_count() for p in (
+            self._js_pub, self._tick_js_pub, self._clock_pub, self._odom_pub, self._imu_pub,
+            self._contact_pub))
+
     def step(self, sim: Simulation, steps: int, t_ns: int) -> None:
         """The state after control step number ``steps`` of ``sim``, at sim time ``t_ns``
         [ns]."""

@@ -16,8 +16,10 @@ sim steps on only once the 18 commands for ``t`` and the joint publisher's compa
 ``hexapod/command_sync`` have arrived (``command_delay`` 1: the commands for the tick
 before, those for ``t`` acting from the next tick); after ``stall_timeout`` wall seconds
 without them (a node died) it counts a stall and free-runs on the last targets until
-commands come again, as it does before the pipeline is up (a companion and every command
-topic delivered). Pacing is from above, to wall time x ``real_time_factor`` (0: as fast as the
+commands come again. At start it waits at t = 0, sending the state of t = 0 and ``/clock(0)``
+every tick period, until the pipeline's first set is in (a companion and every command topic
+delivered; at most ``start_timeout`` wall seconds, then it free-runs).
+Pacing is from above, to wall time x ``real_time_factor`` (0: as fast as the
 commands come, lockstep only).
 No timer drives the physics: the runner calls :meth:`SimNode.advance` between the executor's
 events (:mod:`hexapod_ros.nodes.runner`).
@@ -102,6 +104,9 @@ SPECS = (
               'arrived (false: free-running pacing)'),
     ParamSpec('stall_timeout', lockstep.STALL_TIMEOUT, "longest wait for a tick's commands "
               'before free-running on the last targets (counted as a stall)', 's', 0.01, 60.0),
+    ParamSpec('start_timeout', lockstep.START_TIMEOUT, 'in lockstep, longest wait at t = 0 for '
+              'the pipeline before free-running (0: free-run from the start)', 's', 0.0, 600.0,
+              read_only=True),
     ParamSpec('command_delay', lockstep.COMMAND_DELAY, 'in lockstep, the commands of a tick '
               'act this many ticks later (1: the pipeline computes while the physics steps)',
               'ticks', 0, lockstep.MAX_COMMAND_DELAY),
@@ -132,7 +137,8 @@ class SimNode(Node):
         self._loop = SimLoop(
             self.sim, start, time.monotonic, clock_every, float(v['real_time_factor']),
             bool(v['lockstep']), float(v['stall_timeout']),
-            command_delay=int(v['command_delay']), after_step=self._publish,
+            command_delay=int(v['command_delay']), start_timeout=float(v['start_timeout']),
+            subscribers=self._subscribers, after_step=self._publish,
             after_reset=self._on_reset, after_stall=self._on_stall, after_sync=self._on_sync)
         self.bad_messages = self.commands_received = 0
         self._out = StatePublishers(self, urdf, clock_every,
@@ -207,6 +213,9 @@ class SimNode(Node):
         if self._viewer is not None and self._loop.steps != steps and self._viewer.is_running():
             self._viewer.sync()
         return wait
+
+    def _subscribers(self) -> int:
+        return self._out.subscribers() if hasattr(self, '_out') else 0
 
     def _publish(self, steps: int) -> None:
         self._out.step(self.sim, steps, self._loop.time_ns)

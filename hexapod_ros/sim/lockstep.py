@@ -32,8 +32,18 @@ In lockstep the loop steps the physics from ``t`` to the next tick only once the
 
 Modes:
 
-- *free-running* (``lockstep`` off; before the pipeline is up; after a stall): the loop steps
-  when the pacing says so and the PID holds whatever targets it has (the start pose at first);
+- *starting* (lockstep, until the first complete set, at most ``start_timeout`` wall seconds):
+  the loop stays at t = 0 holding the start pose and sends the state of t = 0 and ``/clock(0)``
+  again every tick period (the pipeline's nodes come up and match one by one); once a set (the
+  pipeline's answer to t = 0) has come and the number of subscribers to the state topics has not
+  changed for :data:`START_SETTLE` wall seconds, it synchronises there (the pipeline's answers to
+  t = 0 are all the same: waiting longer changes nothing but the wall time). So every run starts
+  as the reference does, whatever the time the nodes took to come up: a run that free-ran first
+  had a different, slowly settling standing state at the walk's start (0.13 % of an 8 s walk on a
+  slow machine). Timed out (nobody sends companions: the 18 topics driven by hand), it free-runs;
+- *free-running* (``lockstep`` off; ``start_timeout`` 0 or over; after a stall): the loop
+  steps when the pacing says so and the PID holds whatever targets it has (the start pose at
+  first);
 - *synced*: once a set has completed (since the start, or since the last stall), the loop
   synchronises at its next tick; from then on every tick waits for its set. (A companion
   alone is not enough: DDS matches the 19 topics one by one, and a tick synchronised on
@@ -55,6 +65,7 @@ Pure numpy; no ROS.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Callable, Sequence
 from fractions import Fraction
@@ -78,6 +89,12 @@ LOCKSTEP = True
 STALL_TIMEOUT = 0.5
 #: Pacing factor while free-running with ``real_time_factor`` 0.
 FREE_RUN_FACTOR = 1.0
+#: Default longest wall-clock wait at t = 0 for the pipeline before free-running [s].
+START_TIMEOUT = 30.0
+#: Wall seconds the start waits on after the first set and after the last change in the number
+#: of subscribers to the state topics: endpoints match one by one, and a sensor subscription
+#: (the IK's IMU, the gait's contacts) that matched after t = 0 gave a run a different start.
+START_SETTLE = 1.0
 #: Default modelled command delay [ticks]: 0, the commands of ``t`` act from ``t``.
 COMMAND_DELAY = 0
 #: Longest modelled command delay [ticks] (with 2 the pipeline would compute the commands of
@@ -210,6 +227,10 @@ class SimLoop:
     :param stall_timeout: longest wait for a tick's commands [s of wall time], > 0.
     :param command_delay: ticks between a tick and the one from which its commands act, 0 to
         :data:`MAX_COMMAND_DELAY` (see the module docstring).
+    :param start_timeout: in lockstep, longest wait at t = 0 for the first complete set
+        [s of wall time], >= 0 (0: free-run from the start).
+    :param subscribers: how many subscriptions the state topics have (the start waits until
+        it has not changed for :data:`START_SETTLE` s); None: not watched.
     :param window: wall seconds of step periods kept for :meth:`timing`.
     :param after_step: called with the step count after each step (publish the state; the
         count is a multiple of ``clock_every`` at a tick; synced with a ``command_delay``, a
@@ -232,6 +253,8 @@ class SimLoop:
         window: float = LOOP_WINDOW,
         *,
         command_delay: int = COMMAND_DELAY,
+        start_timeout: float = START_TIMEOUT,
+        subscribers: Callable[[], int] | None = None,
         after_step: Callable[[int], None] = lambda steps: None,
         after_reset: Callable[[str], None] = lambda reason: None,
         after_stall: Callable[[int], None] = lambda t_ns: None,
@@ -259,6 +282,16 @@ class SimLoop:
         self._dirty = False
         self._released = -1  # the tick (step count) whose commands were taken
         self._held: int | None = None  # a tick whose state is not yet published
+        if not start_timeout >= 0:
+            raise ValueError(f'start_timeout must be >= 0 [s], got {start_timeout}')
+        #: Waiting at t = 0 for the pipeline (see the module docstring); its wall deadline.
+        self.starting = self.lockstep and start_timeout > 0
+        self._start_deadline = clock() + float(start_timeout)
+        self._repeat_at = -math.inf  # when the state of t = 0 goes out again [wall s]
+        self._subscribers = subscribers
+        self._seen: int | None = None  # subscribers at the last look
+        self._settled_at = -math.inf  # the start may end from then on [wall s]
+        self._answered = False  # a complete set has come during the start
         self._wait_start: float | None = None
         now = clock()
         self.pacer = Pacer(sim.hm.control_period, self._pace_factor())
@@ -280,9 +313,9 @@ class SimLoop:
 
     def command(self, i: int, value: float | None) -> None:
         """Joint ``i``'s command [rad] arrived (``None``: it arrived and was dropped). Synced,
-        it acts with its set, from the tick the set is for plus ``command_delay``; else it is
-        the target of the next step."""
-        if value is not None and not self.synced:
+        it acts with its set, from the tick the set is for plus ``command_delay``; starting, it
+        waits for its set too; else it is the target of the next step."""
+        if value is not None and not (self.synced or self.starting):
             self._pending[i] = value
             self._dirty = True
         self.gate.delivered(i, value)
@@ -308,6 +341,7 @@ class SimLoop:
         if not lockstep:
             _factor(self.real_time_factor, False)
         self.lockstep = bool(lockstep)
+        self.starting = self.starting and self.lockstep
         self._unsync()
 
     def set_command_delay(self, command_delay: int) -> None:
@@ -346,6 +380,10 @@ class SimLoop:
 
     def _tick(self, now: float) -> float | None:
         """At a tick: None if the step may run, else how long to wait for the commands."""
+        if self.starting:
+            wait = self._start(now)
+            if wait is not None:
+                return wait
         if not self.lockstep or self._released == self.steps:
             return None
         if not self.synced:
@@ -358,13 +396,15 @@ class SimLoop:
             self.synced = True
             self.gate.expect_resync()
             self._after_sync(self.time_ns)
-        wanted = self.time.ns(self.steps - self.command_delay * self.clock_every)
-        if self.gate.ready(wanted):
+        before = self.steps - self.command_delay * self.clock_every
+        wanted = self.time.ns(before)
+        if before < 0 or self.gate.ready(wanted):
             self.waits.record(0.0 if self._wait_start is None else now - self._wait_start)
             self._wait_start = None
             self._released = self.steps
-            self._pending = self.gate.take(wanted).copy()
-            self._dirty = True
+            if before >= 0:  # else no tick came before: the start pose acts
+                self._pending = self.gate.take(wanted).copy()
+                self._dirty = True
             self._publish_held()
             return None
         if self._wait_start is None:
@@ -400,6 +440,32 @@ class SimLoop:
             self._held = self.steps  # published once the set before it is in (see _tick)
         else:
             self._after_step(self.steps)
+
+    def _start(self, now: float) -> float | None:
+        """Waiting at t = 0: None once a complete set came or the wait timed out, else the
+        wall seconds until the state of t = 0 goes out again or the wait times out."""
+        if self.gate.resync and not self._answered:
+            self._answered = True
+            self._settled_at = max(self._settled_at, now + START_SETTLE)
+        if self._subscribers is not None:
+            seen = self._subscribers()
+            if seen != self._seen:
+                self._seen = seen
+                self._settled_at = now + START_SETTLE
+        if (self._answered and now >= self._settled_at) or now >= self._start_deadline:
+            self.starting = False
+            if not self.gate.resync:  # timed out: free-running on what came
+                self._pending = self.gate.values.copy()
+                self._dirty = True
+            self._repace()  # paced from now, not from when the wait began
+            return None
+        if now >= self._repeat_at:  # late joiners (DDS matches one by one) need it too
+            self._after_step(self.steps)
+            self._repeat_at = now + self.pacer.wall_period * self.clock_every
+        wake = min(self._repeat_at, self._start_deadline)
+        if self._answered:
+            wake = min(wake, self._settled_at)
+        return max(0.0, wake - now)
 
     def _publish_held(self) -> None:
         if self._held is not None:

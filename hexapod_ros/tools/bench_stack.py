@@ -149,7 +149,8 @@ def sim_alone_rtf(readings: int, rtf: float = 50.0) -> list[float]:
     from hexapod_ros.tools.harness import Probe, Stack, init_ros
 
     init_ros()
-    stack = Stack(nodes=(names.SIM_NODE,), overrides={names.SIM_NODE: {'real_time_factor': rtf}})
+    stack = Stack(nodes=(names.SIM_NODE,),
+                  overrides={names.SIM_NODE: {'real_time_factor': rtf, 'start_timeout': 0.0}})
     probe = None
     try:
         stack.start()

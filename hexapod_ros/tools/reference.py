@@ -668,7 +668,8 @@ def format_result(result: ReferenceResult) -> str:
         f'{"on" if s["torque_speed_limit"] else "off"}; load compensation '
         f'{"on" if s["load_compensation"] else "off"}',
         f'abilities: adaptive touchdown {"on" if s["adaptive_touchdown"] else "off"}, body '
-        f'levelling {"on" if s["level_body"] else "off"}; terrain {s["terrain"]}',
+        f'levelling {"on" if s["level_body"] else "off"}; terrain {s["terrain"]}; command '
+        f'delay {s["command_delay"]} ticks',
         f'measured over {r.cycles} whole cycles, t = {r.window[0]:.2f} .. {r.window[1]:.2f} s',
         f'distance forward   {r.distance:+.4f} m',
         f'distance lateral   {r.lateral:+.4f} m',
