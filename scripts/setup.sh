@@ -31,8 +31,8 @@ DEPS=(
   ros-jazzy-nav-msgs
   ros-jazzy-rosgraph-msgs
   ros-jazzy-diagnostic-msgs
-  mujoco
-  numpy
+  mujoco==4.2.0  # pinned: the README's figures were taken with this engine (4.0.1 before)
+  numpy==2.4.6   # and this numpy, so that a fresh machine computes the same digits
   xacro
   yourdfpy
   rosbags

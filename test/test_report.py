@@ -60,6 +60,21 @@ def test_walk_metrics(heading0, direction):
     )
 
 
+def test_a_window_keeps_its_bound_samples_whatever_their_last_bit():
+    """The stack's times are stamps (k x 10 ms), the reference's sums of time steps: the same
+    tick differs in the last bits, and both must keep the samples on a window's bounds."""
+    tick = 0.01
+    stamps = np.arange(521, 1122) * tick
+    summed = np.cumsum(np.full(1121, tick))[520:]  # the same ticks, summed one by one
+    t1 = 11.21
+    for t in (stamps, summed, stamps * (1 + 1e-15), summed * (1 - 1e-15)):
+        mask = rep.window_mask(t, t1 - 6.0, t1)
+        assert mask.sum() == 601 and mask[0] and mask[-1], (
+            f'the window 5.21 .. 11.21 s must hold 601 ticks, both bounds included: '
+            f'{mask.sum()}, first {mask[0]}, last {mask[-1]}')
+    assert not rep.window_mask([5.2, 11.22], 5.21, 11.21).any(), 'a tick outside stays out'
+
+
 def test_walk_metrics_wrong_way_is_negative():
     t = np.array([0.0, 1.0])
     xyz = np.array([[0.0, 0.0, 0.1], [-0.1, 0.0, 0.1]])

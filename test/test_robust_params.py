@@ -280,9 +280,12 @@ def restore(probe: Probe, node: str, state: dict, defaults: dict) -> dict:
 #: The sim's parameters that change its physics. An example changes one at a time: legal
 #: extremes together (kp 10000 with kd 0, no armature and no torque-speed limit, at 50 x real
 #: time) can throw a robot over, a real one too, and nothing in the sim stands it up again;
-#: each alone leaves it standing (test_actuator_params, test_faults).
+#: each alone leaves it standing (test_actuator_params, test_faults). ``command_delay`` is
+#: one of them: it delays the IK's levelling loop by a tick (in the first full run with it
+#: among the random values the robot ended on its back; which combination did it was not
+#: kept).
 PHYSICS = ('kp', 'ki', 'kd', 'friction', 'armature', 'joint_damping', 'joint_friction',
-           'torque_speed_limit')
+           'torque_speed_limit', 'command_delay')
 
 
 def _run_example(stack, node: str, data) -> None:

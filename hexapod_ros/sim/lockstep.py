@@ -39,8 +39,8 @@ Modes:
   changed for :data:`START_SETTLE` wall seconds, it synchronises there (the pipeline's answers to
   t = 0 are all the same: waiting longer changes nothing but the wall time). So every run starts
   as the reference does, whatever the time the nodes took to come up: a run that free-ran first
-  had a different, slowly settling standing state at the walk's start (0.13 % of an 8 s walk on a
-  slow machine). Timed out (nobody sends companions: the 18 topics driven by hand), it free-runs;
+  had a different, slowly settling standing state at the walk's start (5e-5 m, 6e-4 rad apart on
+  a slow machine). Timed out (nobody sends companions: the 18 topics driven by hand), it free-runs;
 - *free-running* (``lockstep`` off; ``start_timeout`` 0 or over; after a stall): the loop
   steps when the pacing says so and the PID holds whatever targets it has (the start pose at
   first);
@@ -93,7 +93,8 @@ FREE_RUN_FACTOR = 1.0
 START_TIMEOUT = 30.0
 #: Wall seconds the start waits on after the first set and after the last change in the number
 #: of subscribers to the state topics: endpoints match one by one, and a sensor subscription
-#: (the IK's IMU, the gait's contacts) that matched after t = 0 gave a run a different start.
+#: (the IK's IMU, the gait's contacts) that matches after the first answer must still see
+#: t = 0, or the run starts differently.
 START_SETTLE = 1.0
 #: Default modelled command delay [ticks]: 0, the commands of ``t`` act from ``t``.
 COMMAND_DELAY = 0

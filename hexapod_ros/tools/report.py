@@ -166,10 +166,18 @@ def missed_fraction(sequence_numbers: Sequence[int]) -> float:
     return float(1.0 - seq.size / sent)
 
 
+#: How far outside ``[t0, t1]`` a sample still counts as on the boundary [s]: far below a
+#: control period, far above the rounding of times summed step by step.
+TIME_TOLERANCE = 1e-6
+
+
 def window_mask(t: ArrayLike, t0: float, t1: float) -> np.ndarray:
-    """Boolean mask of the samples with ``t0 <= t <= t1``."""
+    """Boolean mask of the samples with ``t0 <= t <= t1``, within :data:`TIME_TOLERANCE`: a
+    window's bounds are sample times computed another way (a stamp in nanoseconds, a time
+    summed step by step), and a sample on a bound must not fall in or out by the last bit
+    (the stack and the reference measured the same walk over windows a tick apart: 0.13 %)."""
     t = np.asarray(t, float)
-    return (t >= t0) & (t <= t1)
+    return (t >= t0 - TIME_TOLERANCE) & (t <= t1 + TIME_TOLERANCE)
 
 
 # --------------------------------------------------------------------------- walking

@@ -144,10 +144,13 @@ def walk(probe, gait: str, motion: str, seconds: float, timeout: float | None = 
 
 
 def _moved_after(probe, t0: float) -> float | None:
-    """Stamp of the first foot targets after ``t0`` that differ from those before them."""
+    """Stamp of the first foot targets at or after ``t0`` that differ from those before them
+    (at ``t0`` too: the probe may see ``/clock(t0)`` before the gait does, and then the gait
+    takes the twist up on that very tick; skipping it aligned the reference a tick late and
+    the walk came out 0.13 % off)."""
     feet = [(t, f) for t, f in probe.feet if t >= t0 - 0.05]
     for (_, a), (t, b) in itertools.pairwise(feet):
-        if t > t0 and np.abs(b - a).max() > 1e-9:
+        if t >= t0 and np.abs(b - a).max() > 1e-9:
             return t
     return None
 
