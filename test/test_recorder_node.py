@@ -47,9 +47,10 @@ EXPECTED_TYPES = {
 }
 
 
-def _recorder_subscribed(probe) -> bool:
-    infos = probe.get_subscriptions_info_by_topic('/' + names.JOINT_STATES_TOPIC)
-    return any(i.node_name == 'recorder' for i in infos)
+def _recorder_subscribed(probe, topics=('/' + names.JOINT_STATES_TOPIC,)) -> bool:
+    """The recorder has a subscription on every one of ``topics`` (absolute names)."""
+    return all(any(i.node_name == 'recorder' for i in probe.get_subscriptions_info_by_topic(t))
+               for t in topics)
 
 
 @pytest.fixture(scope='module')
@@ -81,7 +82,12 @@ def recording(tmp_path_factory):
             probe.wait_for(lambda: _recorder_subscribed(probe) or rec.poll() is not None,
                            60.0, 'the recorder to subscribe /joint_states')
             assert rec.poll() is None, (out / 'logs' / 'recorder.log').read_text()
-            probe.wait_sim(1.0)  # let it subscribe every topic and take the latched ones
+            # Every topic the tests read back, explicitly (DDS matches them one by one): in a
+            # loaded CI run waiting for /joint_states alone, the bag missed the walk's first
+            # 1.2 s of cmd_vel and 10 % of the commands.
+            probe.wait_for(lambda: _recorder_subscribed(probe, tuple(EXPECTED_TYPES)), 60.0,
+                           'the recorder to subscribe every topic')
+            probe.wait_sim(1.0)  # and take the latched ones
             probe.joint_states.clear()
             foot_stamps.clear()
             for values in commands.values():
