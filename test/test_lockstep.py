@@ -166,6 +166,17 @@ def test_the_start_settles_after_the_last_new_subscriber(hm) -> None:
     assert rig.loop.synced and rig.synced == [0], rig.synced
 
 
+def test_a_new_command_delay_during_the_start_keeps_its_answer(hm) -> None:
+    rig = Rig(hm, start=10.0)
+    rig.send()
+    rig.run_for(0.2)
+    rig.loop.set_command_delay(1)
+    rig.run_for(START_SETTLE)
+    assert rig.loop.synced and rig.synced == [0] and rig.loop.steps > 0, (
+        f'the answer to t = 0 still ends the start after the settle: synced {rig.synced}, '
+        f'{rig.loop.steps} steps')
+
+
 def test_a_start_wait_times_out_into_free_running(hm) -> None:
     rig = Rig(hm, start=0.2)
     rig.run_for(0.5)

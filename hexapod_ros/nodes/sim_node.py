@@ -138,7 +138,7 @@ class SimNode(Node):
             self.sim, start, time.monotonic, clock_every, float(v['real_time_factor']),
             bool(v['lockstep']), float(v['stall_timeout']),
             command_delay=int(v['command_delay']), start_timeout=float(v['start_timeout']),
-            subscribers=self._subscribers, after_step=self._publish,
+            subscribers=lambda: self._out.subscribers(), after_step=self._publish,
             after_reset=self._on_reset, after_stall=self._on_stall, after_sync=self._on_sync)
         self.bad_messages = self.commands_received = 0
         self._out = StatePublishers(self, urdf, clock_every,
@@ -213,9 +213,6 @@ class SimNode(Node):
         if self._viewer is not None and self._loop.steps != steps and self._viewer.is_running():
             self._viewer.sync()
         return wait
-
-    def _subscribers(self) -> int:
-        return self._out.subscribers() if hasattr(self, '_out') else 0
 
     def _publish(self, steps: int) -> None:
         self._out.step(self.sim, steps, self._loop.time_ns)

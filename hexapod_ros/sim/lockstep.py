@@ -291,8 +291,8 @@ class SimLoop:
         self._repeat_at = -math.inf  # when the state of t = 0 goes out again [wall s]
         self._subscribers = subscribers
         self._seen: int | None = None  # subscribers at the last look
-        self._settled_at = -math.inf  # the start may end from then on [wall s]
-        self._answered = False  # a complete set has come during the start
+        self._settled_at = -math.inf  # the last subscriber change plus START_SETTLE [wall s]
+        self._answered_at: float | None = None  # when the first set came [wall s]
         self._wait_start: float | None = None
         now = clock()
         self.pacer = Pacer(sim.hm.control_period, self._pace_factor())
@@ -355,7 +355,8 @@ class SimLoop:
         self.synced = False
         self._publish_held()
         self._wait_start = None
-        self.gate.expect_resync()
+        if not self.starting:  # the answer to t = 0 stands, whatever changed
+            self.gate.expect_resync()
         self._repace()
 
     # ------------------------------------------------------------------ the loop
@@ -404,7 +405,7 @@ class SimLoop:
             self._wait_start = None
             self._released = self.steps
             if before >= 0:  # else no tick came before: the start pose acts
-                self._pending = self.gate.take(wanted).copy()
+                self._pending = self.gate.take(wanted)  # the gate's copy, no longer kept
                 self._dirty = True
             self._publish_held()
             return None
@@ -445,15 +446,16 @@ class SimLoop:
     def _start(self, now: float) -> float | None:
         """Waiting at t = 0: None once a complete set came or the wait timed out, else the
         wall seconds until the state of t = 0 goes out again or the wait times out."""
-        if self.gate.resync and not self._answered:
-            self._answered = True
-            self._settled_at = max(self._settled_at, now + START_SETTLE)
+        if self.gate.resync and self._answered_at is None:
+            self._answered_at = now
         if self._subscribers is not None:
             seen = self._subscribers()
             if seen != self._seen:
                 self._seen = seen
                 self._settled_at = now + START_SETTLE
-        if (self._answered and now >= self._settled_at) or now >= self._start_deadline:
+        ends = (math.inf if self._answered_at is None
+                else max(self._answered_at + START_SETTLE, self._settled_at))
+        if now >= min(ends, self._start_deadline):
             self.starting = False
             if not self.gate.resync:  # timed out: free-running on what came
                 self._pending = self.gate.values.copy()
@@ -463,10 +465,7 @@ class SimLoop:
         if now >= self._repeat_at:  # late joiners (DDS matches one by one) need it too
             self._after_step(self.steps)
             self._repeat_at = now + self.pacer.wall_period * self.clock_every
-        wake = min(self._repeat_at, self._start_deadline)
-        if self._answered:
-            wake = min(wake, self._settled_at)
-        return max(0.0, wake - now)
+        return max(0.0, min(self._repeat_at, self._start_deadline, ends) - now)
 
     def _publish_held(self) -> None:
         if self._held is not None:
