@@ -24,6 +24,10 @@ from collections.abc import Sequence
 DOMAIN_ID_BASE = 20
 DOMAIN_ID_COUNT = 70
 DISCOVERY_RANGE = 'LOCALHOST'
+#: Set by pytest-xdist in each worker process (``gw0``, ``gw1``, ...).
+WORKER_ENV = 'PYTEST_XDIST_WORKER'
+#: Marks an environment whose domain id is already the worker's (inherited by subprocesses).
+WORKER_DOMAIN_ENV = 'HEXAPOD_WORKER_DOMAIN'
 
 
 def default_domain_id(pid: int | None = None) -> int:
@@ -34,11 +38,25 @@ def default_domain_id(pid: int | None = None) -> int:
 
 def localhost_only(environ: dict[str, str] | None = None) -> dict[str, str]:
     """Set ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a ``ROS_DOMAIN_ID`` unless already set
-    (in ``os.environ`` by default). Returns the (modified) environment mapping."""
+    (in ``os.environ`` by default); in a parallel test worker (``PYTEST_XDIST_WORKER``) the
+    domain id becomes the worker's own (:func:`worker_domain_id`), once. Returns the
+    (modified) environment mapping."""
     env = os.environ if environ is None else environ
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', DISCOVERY_RANGE)
     env.setdefault('ROS_DOMAIN_ID', str(default_domain_id()))
+    worker = env.get(WORKER_ENV)
+    if worker and env.get(WORKER_DOMAIN_ENV) != worker:
+        env['ROS_DOMAIN_ID'] = str(worker_domain_id(int(env['ROS_DOMAIN_ID']), worker))
+        env[WORKER_DOMAIN_ENV] = worker  # done: a subprocess keeps the worker's id
     return env
+
+
+def worker_domain_id(domain_id: int, worker: str) -> int:
+    """The domain id of one parallel test worker (pytest-xdist names them ``gw0``, ``gw1``,
+    ...): the run's id for ``gw0``, the next ids for the others, wrapping within the rule's
+    range, so that the stacks two workers start never see each other's topics."""
+    index = int(worker.removeprefix('gw'))
+    return DOMAIN_ID_BASE + (domain_id - DOMAIN_ID_BASE + index) % DOMAIN_ID_COUNT
 
 
 def main(argv: Sequence[str] | None = None) -> int:

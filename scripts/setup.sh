@@ -42,6 +42,7 @@ DEPS=(
   websockets
   protobuf
   pytest
+  pytest-xdist
   hypothesis
   ruff
   colcon-common-extensions

@@ -31,8 +31,8 @@ def teleop(tmp_path_factory):
         s.stop()
 
 
-def _until(probe: Probe, name: str, value, what: str) -> None:
-    probe.wait_for(lambda: probe.get_param(names.TELEOP_NODE, name) == value, 30.0, what)
+def _until(probe: Probe, name: str, value, what: str, timeout: float = 30.0) -> None:
+    probe.wait_for(lambda: probe.get_param(names.TELEOP_NODE, name) == value, timeout, what)
 
 
 def test_keys_set_parameters_and_terminal_is_restored(teleop):
@@ -54,16 +54,19 @@ def test_keys_set_parameters_and_terminal_is_restored(teleop):
         probe.wait_for(help_shown, 60.0, 'the keyboard teleop help text')
         probe.wait_for(lambda: not termios.tcgetattr(slave)[3] & termios.ECHO, 30.0,
                        'the terminal in cbreak mode (no echo)')
+        # Until the teleop's parameter service is discovered a key is answered with "not
+        # available yet": press again every second, for at most a minute.
         deadline_ok = False
-        for _ in range(100):  # the service may take a moment to be discovered
+        for _ in range(60):
             os.write(master, b'w')
             try:
-                _until(probe, 'motion', 'forward', "key 'w' to set motion forward")
+                _until(probe, 'motion', 'forward', "key 'w' to set motion forward", 1.0)
                 deadline_ok = True
                 break
             except TimeoutError:
                 continue
-        assert deadline_ok, "key 'w' should set /teleop motion to forward"
+        assert deadline_ok, ("key 'w' should set /teleop motion to forward within a minute:\n"
+                             + output.decode(errors='replace')[-2000:])
         os.write(master, b'6')
         _until(probe, 'posture', 'pitch_down', "key '6' to set posture pitch_down")
         os.write(master, b'i')

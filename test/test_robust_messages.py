@@ -453,6 +453,7 @@ def test_good_command_stream_resumes(rig):
     )
 
 
+@pytest.mark.timing  # the loop's wall-clock period: alone, not beside another worker's stack
 def test_diagnostics_report_the_loop_timing(rig):
     """The sim's /diagnostics carry the wall-clock period of its paced 300 Hz loop (at real time
     for this test: the module runs as fast as it can), its jitter and the lockstep waits. With

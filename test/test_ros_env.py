@@ -32,6 +32,20 @@ def test_localhost_only_fills_in_the_rule() -> None:
     assert env['ROS_DOMAIN_ID'] == str(ros_env.default_domain_id()), env
 
 
+@pytest.mark.parametrize(('domain', 'worker', 'expected'), [
+    (40, 'gw0', 40), (40, 'gw1', 41), (89, 'gw1', 20), (20, 'gw3', 23)])
+def test_each_parallel_test_worker_gets_a_domain_of_its_own(domain, worker, expected) -> None:
+    got = ros_env.worker_domain_id(domain, worker)
+    assert got == expected, f'domain {domain}, worker {worker}: expected {expected}, got {got}'
+
+
+def test_a_workers_domain_is_set_once_and_kept_by_its_subprocesses() -> None:
+    env = ros_env.localhost_only({'ROS_DOMAIN_ID': '40', ros_env.WORKER_ENV: 'gw1'})
+    assert env['ROS_DOMAIN_ID'] == '41', f'worker gw1 of a run on domain 40 should use 41: {env}'
+    again = ros_env.localhost_only(dict(env))  # what a node the worker starts computes
+    assert again['ROS_DOMAIN_ID'] == '41', f"a subprocess must keep the worker's id: {again}"
+
+
 def _shell_exports(env: dict[str, str]) -> dict[str, str]:
     res = subprocess.run([sys.executable, '-m', 'hexapod_ros.ros_env'], env=env, cwd=REPO,
                          capture_output=True, text=True, timeout=60, check=True)
