@@ -7,7 +7,8 @@ validated when set, and published as messages:
 - ``motion`` -> ``/hexapod/cmd_vel`` (geometry_msgs/Twist), streamed at ``rate`` (on the node's
   clock: sim time with ``use_sim_time``) while not idle and one zero twist when it becomes idle,
   so other tools can drive the same topic when the teleop is idle. The stream's timer exists
-  only while moving: idle, the node wakes only for parameter changes and the gait's max twist;
+  only while moving: idle, the node wakes only for parameter changes, the gait's max twist and,
+  on sim time, rclpy's own ``/clock`` subscription (every tick);
 - ``gait`` -> ``/hexapod/gait_pattern`` (std_msgs/String, latched);
 - ``posture`` and ``body_*`` -> ``/hexapod/body_pose_cmd`` (geometry_msgs/PoseStamped, latched):
   the pose of ``base_link`` in the ground frame, attitude in the paper's convention
