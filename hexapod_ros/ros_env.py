@@ -28,6 +28,8 @@ DISCOVERY_RANGE = 'LOCALHOST'
 WORKER_ENV = 'PYTEST_XDIST_WORKER'
 #: Marks an environment whose domain id is already the worker's (inherited by subprocesses).
 WORKER_DOMAIN_ENV = 'HEXAPOD_WORKER_DOMAIN'
+#: Domain ids each worker owns (its own and a second one): DOMAIN_ID_COUNT is a multiple.
+WORKER_STRIDE = 2
 
 
 def default_domain_id(pid: int | None = None) -> int:
@@ -51,12 +53,23 @@ def localhost_only(environ: dict[str, str] | None = None) -> dict[str, str]:
     return env
 
 
+def _in_range(domain_id: int, offset: int) -> int:
+    return DOMAIN_ID_BASE + (domain_id - DOMAIN_ID_BASE + offset) % DOMAIN_ID_COUNT
+
+
+def second_domain_id(domain_id: int) -> int:
+    """A second domain beside ``domain_id`` for a stack that must not see the first one's
+    (a test's extra stack beside its module's): the next id, within the rule's range."""
+    return _in_range(domain_id, 1)
+
+
 def worker_domain_id(domain_id: int, worker: str) -> int:
     """The domain id of one parallel test worker (pytest-xdist names them ``gw0``, ``gw1``,
-    ...): the run's id for ``gw0``, the next ids for the others, wrapping within the rule's
-    range, so that the stacks two workers start never see each other's topics."""
+    ...): the run's id for ``gw0``, every other id after it for the others (each worker owns
+    its id and the :func:`second_domain_id` after it), wrapping within the rule's range, so
+    that the stacks two workers start never see each other's topics."""
     index = int(worker.removeprefix('gw'))
-    return DOMAIN_ID_BASE + (domain_id - DOMAIN_ID_BASE + index) % DOMAIN_ID_COUNT
+    return _in_range(domain_id, WORKER_STRIDE * index)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -42,7 +42,7 @@ from rclpy.executors import SingleThreadedExecutor
 from hexapod_ros import names
 from hexapod_ros.nodes import gait_node, sim_node
 from hexapod_ros.nodes.params import defaults
-from hexapod_ros.ros_env import localhost_only
+from hexapod_ros.ros_env import localhost_only, second_domain_id
 from hexapod_ros.tools.benchmark import DiagnosticsLog
 from hexapod_ros.tools.harness import stop_processes
 
@@ -85,7 +85,7 @@ def _pids(text: str, verb: str, node: str) -> list[int]:
 
 def test_bringup_respawn_restarts_a_killed_node(tmp_path):
     env = localhost_only(dict(os.environ))
-    domain = (int(env['ROS_DOMAIN_ID']) + 1) % 233  # beside this module's stack
+    domain = second_domain_id(int(env['ROS_DOMAIN_ID']))  # beside this module's stack
     env.update(ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED='1')
     err = tmp_path / 'bringup.err'
     with open(err, 'wb') as f:
@@ -260,18 +260,23 @@ def test_diverging_simulation_is_reported_reset_and_recovers(rig):
     resets0 = diag.wait_next(probe)['resets']
     away = probe.latest_odom().xyz  # walked away from the start in the tests before
     t0 = probe.wait_sim(0.0)
+    # Each change in one request (no step between its parameters), and the settings restored
+    # as soon as the odometry shows the reset (the base back over the origin), not at the next
+    # 1 Hz /diagnostics: the diverging settings left on for longer reset the robot again and
+    # again, and on a busy machine it once lay on its back, undiverged, when they came back.
     try:
-        for name, value in DIVERGING.items():
-            set_ok(probe, names.SIM_NODE, name, value)
-        diag.wait_until(
-            probe,
-            lambda v: v['resets'] > resets0,
-            30.0,
-            'the sim to report a reset in /diagnostics',
-        )
+        refused = [r.reason for r in probe.set_params(names.SIM_NODE, DIVERGING)
+                   if not r.successful]
+        assert not refused, f'the diverging settings should be accepted: {refused}'
+        probe.wait_for(
+            lambda: any(np.linalg.norm(x.xyz[:2]) < 0.05 for x in probe.odom_since(t0)),
+            30.0, 'the reset to the start pose (the base back over the origin)')
     finally:
-        for name, value in SIM_DEFAULTS.items():
-            set_ok(probe, names.SIM_NODE, name, value)
+        refused = [r.reason for r in probe.set_params(names.SIM_NODE, SIM_DEFAULTS)
+                   if not r.successful]
+    assert not refused, f'the default settings should be accepted again: {refused}'
+    diag.wait_until(probe, lambda v: v['resets'] > resets0, 30.0,
+                    'the sim to report the reset in /diagnostics')
     t_restored = probe.wait_sim(0.0)
     log = s.log(names.SIM_NODE)
     resets = [float(t) for t in re.findall(r'simulation diverged \(.*?\) at t=([0-9.]+) s', log)]

@@ -33,17 +33,29 @@ def test_localhost_only_fills_in_the_rule() -> None:
 
 
 @pytest.mark.parametrize(('domain', 'worker', 'expected'), [
-    (40, 'gw0', 40), (40, 'gw1', 41), (89, 'gw1', 20), (20, 'gw3', 23)])
+    (40, 'gw0', 40), (40, 'gw1', 42), (89, 'gw1', 21), (20, 'gw3', 26)])
 def test_each_parallel_test_worker_gets_a_domain_of_its_own(domain, worker, expected) -> None:
     got = ros_env.worker_domain_id(domain, worker)
     assert got == expected, f'domain {domain}, worker {worker}: expected {expected}, got {got}'
 
 
+@pytest.mark.parametrize('domain', [20, 41, 88, 89])
+def test_no_worker_uses_another_workers_domains(domain: int) -> None:
+    """Each worker's id and the second id after it (test_faults' extra stack) are its own."""
+    owned = [(ros_env.worker_domain_id(domain, f'gw{i}'),
+              ros_env.second_domain_id(ros_env.worker_domain_id(domain, f'gw{i}')))
+             for i in range(8)]
+    ids = [d for pair in owned for d in pair]
+    assert len(set(ids)) == len(ids), f'run on {domain}: workers share domain ids: {owned}'
+    assert all(ros_env.DOMAIN_ID_BASE <= d < ros_env.DOMAIN_ID_BASE + ros_env.DOMAIN_ID_COUNT
+               for d in ids), f"ids outside the rule's range: {owned}"
+
+
 def test_a_workers_domain_is_set_once_and_kept_by_its_subprocesses() -> None:
     env = ros_env.localhost_only({'ROS_DOMAIN_ID': '40', ros_env.WORKER_ENV: 'gw1'})
-    assert env['ROS_DOMAIN_ID'] == '41', f'worker gw1 of a run on domain 40 should use 41: {env}'
+    assert env['ROS_DOMAIN_ID'] == '42', f'worker gw1 of a run on domain 40 should use 42: {env}'
     again = ros_env.localhost_only(dict(env))  # what a node the worker starts computes
-    assert again['ROS_DOMAIN_ID'] == '41', f"a subprocess must keep the worker's id: {again}"
+    assert again['ROS_DOMAIN_ID'] == '42', f"a subprocess must keep the worker's id: {again}"
 
 
 def _shell_exports(env: dict[str, str]) -> dict[str, str]:

@@ -386,6 +386,16 @@ class Probe(Node):
         res = self._call(self._client(node, 'set_parameters', SetParameters), req, timeout)
         return res.results[0]
 
+    def set_params(self, node: str, values: Mapping[str, object],
+                   timeout: float = 10.0) -> list[SetParametersResult]:
+        """Several parameters in one ``set_parameters`` request (what ``ros2 param load``
+        does): the node applies them one after the other in one service call, so a node that
+        steps (the sim) takes no step between them. One result per parameter, in order."""
+        req = SetParameters.Request()
+        req.parameters = [Parameter(n, value=v).to_parameter_msg() for n, v in values.items()]
+        res = self._call(self._client(node, 'set_parameters', SetParameters), req, timeout)
+        return list(res.results)
+
     def set_or_raise(self, node: str, name: str, value) -> None:
         """:meth:`set_param`, raising ValueError with the node's reason if it is refused."""
         res = self.set_param(node, name, value)
