@@ -25,7 +25,8 @@ class NodeEntry:
         time: the teleop (its cmd_vel stream) and the gait (it steps on every tick). The sim is
         the clock; the IK and the joint publisher read no clock (they are timed by the stamps of
         what they receive), so they need no ``/clock`` subscription (measured: 1.3 - 1.7 % of a
-        core each at 100 Hz).
+        core each at 100 Hz); given ``use_sim_time`` anyway, they set their clocks from those
+        stamps (:mod:`hexapod_ros.nodes.message_time`) and subscribe no ``/clock`` either.
     """
 
     executable: str

@@ -45,6 +45,7 @@ from hexapod_ros.core.gait import PATTERNS, GaitEngine
 from hexapod_ros.core.gait_timing import TickClock, TwistWatchdog
 from hexapod_ros.core.kinematics import DEFAULT_STANCE_RADIUS, Kinematics
 from hexapod_ros.core.robot_model import default_geometry
+from hexapod_ros.nodes.message_time import MessageTime
 from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare, keyword_defaults
 from hexapod_ros.nodes.qos import LATCHED, STREAM
 from hexapod_ros.nodes.runner import run
@@ -94,6 +95,7 @@ class GaitNode(Node):
         self._sensors = GaitSensors(self, kin, self._drop_sensor)
         self._guard = ParameterGuard(self, SPECS, self._apply, self._cross_check)
         self._timer = None
+        self._time = MessageTime(self)  # the node's clock: this /clock, not rclpy's reader
         if self.get_parameter('use_sim_time').value:
             self.create_subscription(ClockMsg, names.CLOCK_TOPIC, self._on_clock, STREAM)
         else:
@@ -162,6 +164,7 @@ class GaitNode(Node):
         self._engine.request_pattern(msg.data)
 
     def _on_clock(self, msg: ClockMsg) -> None:
+        self._time.set(msg.clock)
         self._tick(msg.clock)
 
     def _on_timer(self) -> None:

@@ -53,6 +53,7 @@ from hexapod_ros.core.load_compensation import CommandCompensation
 from hexapod_ros.core.posture_blend import PoseBlend
 from hexapod_ros.core.robot_model import default_geometry
 from hexapod_ros.core.stance import standing_angles
+from hexapod_ros.nodes.message_time import MessageTime
 from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare
 from hexapod_ros.nodes.qos import LATCHED, STREAM
 from hexapod_ros.nodes.remote_params import ParameterFollower
@@ -86,6 +87,7 @@ class IKNode(Node):
         self.bad_messages = 0
         self.unreachable = 0
         self._compensation = CommandCompensation(self._kin, self._values['load_compensation'])
+        self._time = MessageTime(self)  # sim time: the foot targets' stamps, no /clock reader
         self._sim = ParameterFollower(self, names.SIM_NODE, SIM_ACTUATOR, self._on_sim_actuator)
         self._pub = self.create_publisher(JointState, names.JOINT_TARGETS_TOPIC, STREAM)
         self._out = JointState(name=list(names.JOINT_NAMES))
@@ -143,6 +145,7 @@ class IKNode(Node):
         self._blend.command(np.concatenate([xyz, rpy]))
 
     def _on_feet(self, msg: PoseArray) -> None:
+        self._time.set(msg.header.stamp)
         if len(msg.poses) != names.NUM_LEGS:
             self._drop(f'foot targets with {len(msg.poses)} poses (expected {names.NUM_LEGS})',
                        msg.header.stamp)

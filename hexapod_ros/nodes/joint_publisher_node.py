@@ -36,6 +36,7 @@ from hexapod_ros.core.gait_timing import StampClock
 from hexapod_ros.core.joint_limits import JointLimits
 from hexapod_ros.core.robot_model import default_geometry
 from hexapod_ros.core.startup_ramp import StartupRamp
+from hexapod_ros.nodes.message_time import MessageTime
 from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare
 from hexapod_ros.nodes.qos import COMMAND_STREAM, STREAM
 from hexapod_ros.nodes.runner import run
@@ -80,6 +81,7 @@ class JointPublisherNode(Node):
         self._stamps = StampClock()  # the ramp's time (not _clock: rclpy's node clock)
         self.bad_messages = 0
         self.published = 0
+        self._time = MessageTime(self)  # sim time: the targets' stamps, no /clock reader
         self.create_subscription(JointState, names.JOINT_TARGETS_TOPIC, self._on_targets, STREAM)
         self._state_sub = self.create_subscription(
             JointState, names.JOINT_STATES_TOPIC, self._on_state, STREAM)
@@ -118,6 +120,7 @@ class JointPublisherNode(Node):
             self._ramp.measure(q)
 
     def _on_targets(self, msg: JointState) -> None:
+        self._time.set(msg.header.stamp)
         target = reorder(msg, names.JOINT_NAMES)
         if target is None or not np.all(np.isfinite(target)):
             self._drop('that are incomplete or not finite', msg.header.stamp)

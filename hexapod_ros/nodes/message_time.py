@@ -1,0 +1,63 @@
+"""Sim time from the messages a node already receives, without rclpy's own ``/clock`` reader.
+
+On sim time (``use_sim_time`` true) rclpy's time source subscribes ``/clock`` for every node, to
+set the node's clock. In the command chain that subscription is redundant: the gait has a
+``/clock`` subscription of its own (one gait tick per message), and the IK and the joint
+publisher are driven by messages stamped with the tick's sim time and read no clock (their
+timers, e.g. :class:`~hexapod_ros.nodes.remote_params.ParameterFollower`'s, run on the wall
+clock). Each ``/clock`` delivery costs a node about 2.5 % of a core at 100 Hz on the
+development machine (rclpy and Fast DDS, per delivered message; ``docs/design.md``), so the
+chain saves one delivery per tick and node.
+
+:class:`MessageTime` destroys the time source's ``/clock`` subscription of a node (again after
+any change of ``use_sim_time``: rclpy may create it then) and sets the node's clock from the
+stamps the node passes to :meth:`MessageTime.set`. On sim time ``node.get_clock().now()`` is then
+the stamp of the last message that drove the node (zero before the first, as with rclpy's time
+source before the first ``/clock``); on wall time it is the wall time, as always.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from builtin_interfaces.msg import Time as TimeMsg
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.subscription import Subscription
+from rclpy.time import Time
+from rclpy.time_source import TimeSource
+
+#: rclpy's parameter that switches a node to sim time.
+USE_SIM_TIME = 'use_sim_time'
+
+
+def time_source_subscriptions(node: Node) -> list[Subscription]:
+    """The subscriptions of ``node`` that rclpy's time source made (its ``/clock`` reader)."""
+    return [s for s in node.subscriptions
+            if isinstance(getattr(s.callback, '__self__', None), TimeSource)]
+
+
+class MessageTime:
+    """The clock of ``node``, set from message stamps instead of ``/clock`` (module docstring).
+
+    :param node: the node; its time source's ``/clock`` subscription is destroyed now and
+        after every change of ``use_sim_time``.
+    """
+
+    def __init__(self, node: Node) -> None:
+        self._node = node
+        self._clock = node.get_clock()
+        self._drop_clock_reader()
+        node.add_post_set_parameters_callback(self._on_set)
+
+    def set(self, stamp: TimeMsg) -> None:
+        """The node's sim time is now ``stamp`` (builtin_interfaces/Time of a message)."""
+        self._clock.set_ros_time_override(Time.from_msg(stamp))
+
+    def _drop_clock_reader(self) -> None:
+        for sub in time_source_subscriptions(self._node):
+            self._node.destroy_subscription(sub)
+
+    def _on_set(self, parameters: Iterable[Parameter]) -> None:
+        if any(p.name == USE_SIM_TIME for p in parameters):
+            self._drop_clock_reader()
