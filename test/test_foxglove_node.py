@@ -208,18 +208,24 @@ def test_contacts_and_joint_tracking(session):
         assert np.isfinite(entry['measured']) and np.isfinite(entry['command']), (j, entry)
         assert abs(entry['error'] - (entry['measured'] - entry['command'])) < 1e-12
     # The robot follows its commands: with the paper's gains the swing lags (measured in 5 s
-    # walks: median |error| 0.068-0.076 rad, 95th percentile 0.240-0.244 rad; single samples
-    # up to 0.51 rad, a femur mid-swing with the command and the state a tick apart); a joint
-    # that followed another joint's command would be off by tenths of a radian or more.
+    # walks, alone and beside two busy processes alike: median |error| 0.069 rad, per joint
+    # 0.02 - 0.16 rad, the femurs the most; single samples up to 0.51 rad, a femur mid-swing
+    # with the command and the state a tick apart). A joint that followed another joint's
+    # command would be off by tenths of a radian or more. Medians, not a 95th percentile: the
+    # node pairs the newest command with the newest state, so on a machine busy with other
+    # tests the samples a tick or more apart grow (95th percentile 0.24 rad alone, 0.37 in a
+    # parallel test run) while the medians stay.
     complete = [m for _, m in tracking if all('error' in m[j] for j in names.JOINT_NAMES)]
     assert len(complete) > 50, (
         f'expected > 50 tracking messages with every command in {COLLECT:g} s, '
         f'got {len(complete)}')
     err = np.abs([[m[j]['error'] for j in names.JOINT_NAMES] for m in complete])
-    median, p95 = np.median(err), np.percentile(err, 95)
-    assert median < 0.12 and p95 < 0.35, (
+    median, per_joint = np.median(err), np.median(err, axis=0)
+    worst = int(np.argmax(per_joint))
+    assert median < 0.12 and per_joint[worst] < 0.25, (
         f'the joints should track their commands: median |error| {median:.3f} rad (allowed '
-        f'0.12), 95th percentile {p95:.3f} rad (allowed 0.35)')
+        f'0.12), worst joint {names.JOINT_NAMES[worst]} {per_joint[worst]:.3f} rad (allowed '
+        f'0.25)')
 
 
 def test_node_stops_cleanly_on_sigint(session):
