@@ -63,11 +63,13 @@ class Rig:
         }
         self.sent = {names.IK_NODE: 0, names.JOINT_PUBLISHER_NODE: 0, names.GAIT_NODE: 0}
         self.dropped = 0  # the sim's dropped_commands as last read
+        self.recorded_sim = 0.0  # sim time [s] the last record_commands spanned
         self.last_log = {n: -math.inf for n in self.sent}  # wall time a drop was last logged
 
     def record_commands(self, seconds: float) -> list[list[float]]:
         """The values arriving on each of the 18 command topics in ``seconds`` (wall), once
-        all 18 are flowing (subscribed only for the call)."""
+        all 18 are flowing (subscribed only for the call); :attr:`recorded_sim` is the sim
+        time [s] the recording spanned."""
         values: list[list[float]] = [[] for _ in names.COMMAND_TOPICS]
         subs = [
             self.probe.create_subscription(
@@ -79,7 +81,9 @@ class Rig:
             self.probe.wait_for(lambda: all(values), 10.0, 'commands on all 18 topics')
             for v in values:
                 v.clear()
+            start = self.probe.sim_time
             self.probe.spin_for(seconds)
+            self.recorded_sim = self.probe.sim_time - start
         finally:
             for sub in subs:
                 self.probe.destroy_subscription(sub)
@@ -434,9 +438,15 @@ def test_good_command_stream_resumes(rig):
     received0 = r.diag.wait_next(r.probe)['commands_received']
     t0 = r.probe.wait_sim(0.0)
     recorded = r.record_commands(2.0)
-    rates = [len(v) / 2.0 for v in recorded]
-    assert min(rates) >= 50.0, (
-        f'every command topic should carry >= 50 Hz again, slowest {min(rates):.1f} Hz'
+    # Per second of sim time: the stack runs as fast as it can, so per wall second the rate
+    # is the machine's (41.5 Hz once in a parallel test run). In lockstep every tick (10 ms)
+    # gets its 18 commands: 100 per sim second, less one at each end of the window.
+    span = r.recorded_sim
+    assert span > 0.2, f'the sim should have run during the 2 s recording, ran {span:.3f} s'
+    rates = [len(v) / span for v in recorded]
+    assert min(rates) >= 90.0, (
+        f'every command topic should carry >= 90 commands per sim second again (one per '
+        f'10 ms tick), slowest {min(rates):.1f} over {span:.2f} s of sim time'
     )
     values = np.concatenate([np.asarray(v) for v in recorded])
     assert np.all(np.isfinite(values)), 'the command stream must be finite'
@@ -444,7 +454,10 @@ def test_good_command_stream_resumes(rig):
         'the command stream must lie within the joint ranges'
     )
     received = r.diag.wait_next(r.probe)['commands_received'] - received0
-    assert received >= 18 * 50, f'the sim should take >= 900 good commands in 2 s, took {received}'
+    least = int(18 * 90 * span)  # the diagnostics before and after enclose the recording
+    assert received >= least, (
+        f'the sim should take >= {least} good commands (18 x 90 per sim second over '
+        f'{span:.2f} s), took {received}')
     t1 = r.probe.wait_sim(2.0)
     check_up(r, t0, 'with the good command stream')
     z = np.array([x.xyz[2] for x in r.probe.odom_since(t1 - 1.0)])
