@@ -337,3 +337,46 @@ def test_efforts_are_the_clamped_pid_output(hm: HexapodModel, stand_pose) -> Non
         atol=1e-9,
         err_msg='applied torques equal the (clamped) PID output',
     )
+
+
+@pytest.mark.parametrize('mu', [0.0, 1e-6, 1e-4, 5e-4, 0.01])
+def test_a_floor_without_friction_still_carries_the_standing_robot(stand_pose, mu) -> None:
+    # Held joints make the standing robot one rigid body on six points: vertical forces alone
+    # carry it. Without the frictionless contacts below FRICTIONLESS, MuJoCo's pyramidal cone
+    # threw it on its back at 1e-4 and launched it 60 m up at 1e-6 and 0.
+    hm = build_model()  # its own: set_friction changes the model
+    sim = Simulation(hm)
+    sim.reset(joint_angles=stand_pose)
+    sim.run(1.0)
+    z0 = float(sim.base_pose()[0][2])
+    for friction, seconds in ((mu, 2.0), (1.0, 1.0)):
+        sim.set_friction(friction)
+        heights, tilts = [], []
+        for _ in range(round(seconds * 300)):
+            sim.control_step()
+            heights.append(float(sim.base_pose()[0][2]))
+            tilts.append(float(tilt_deg(sim.base_rotation())))
+        assert sim.divergence_reason() is None, (
+            f'friction {friction:g}: the sim diverged ({sim.divergence_reason()})')
+        dz = max(abs(h - z0) for h in heights)
+        assert dz < 0.005 and max(tilts) < 1.0, (
+            f'friction {friction:g} (after {mu:g}): the robot should stand as on a rough floor, '
+            f'base height within 5 mm of {z0:.3f} m and tilt under 1 deg; moved {dz * 1e3:.1f} '
+            f'mm, tilted {max(tilts):.1f} deg')
+
+
+def test_contacts_are_frictionless_below_the_threshold_and_as_built_above() -> None:
+    from hexapod_ros.sim.simulation import FRICTIONLESS
+
+    hm = build_model(friction=0.0)
+    ids = hm.contact_geom_ids
+    sim = Simulation(hm)
+    assert np.all(hm.model.geom_condim[ids] == 1), (
+        f'built with friction 0, the contacts should be frictionless (condim 1), got '
+        f'{sorted(set(hm.model.geom_condim[ids].tolist()))}')
+    sim.set_friction(FRICTIONLESS)
+    assert np.all(hm.model.geom_condim[ids] == 3), (
+        f"at friction {FRICTIONLESS:g} the model's condim 3 should be back, got "
+        f'{sorted(set(hm.model.geom_condim[ids].tolist()))}')
+    sim.set_friction(0.5 * FRICTIONLESS)
+    assert np.all(hm.model.geom_condim[ids] == 1), 'below the threshold: condim 1 again'

@@ -81,7 +81,8 @@ SPECS = (
               'most (0: as fast as the commands come, needs lockstep)', '', 0.0, 50.0),
     ParamSpec('headless', True, 'run without the MuJoCo viewer', read_only=True),
     ParamSpec('friction', model.DEFAULT_FRICTION,
-              'sliding friction coefficient of floor and feet', '', 0.0, 10.0),
+              'sliding friction coefficient of floor and feet (below 0.001: frictionless)', '',
+              0.0, 10.0),
     ParamSpec('clock_rate', 100.0, 'rate of /clock: one tick of the command chain (lockstep '
               'waits for the commands of each)', 'Hz', 10.0, 2000.0, read_only=True),
     ParamSpec('odom_rate', 100.0, 'rate of /hexapod/odom, /hexapod/imu, foot contacts', 'Hz',

@@ -39,6 +39,11 @@ from hexapod_ros.sim.model import HexapodModel
 
 #: Joint or base speed above which the state counts as diverged [rad/s or m/s].
 DEFAULT_MAX_SPEED = 100.0
+#: Sliding friction below which a contact is frictionless (MuJoCo ``condim`` 1 instead of the
+#: model's): MuJoCo's pyramidal friction cone is ill-conditioned as the coefficient goes to 0.
+#: Measured on the standing robot (``test_simulation``): 5e-4 and up stands; 1e-4 threw it on
+#: its back; 1e-6 and 0 diverged (the base launched 60 m, mjWARN_BADQACC).
+FRICTIONLESS = 1e-3
 
 _DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -112,6 +117,9 @@ class Simulation:
         self._no_load = hexapod_model.geometry.velocity.reshape(-1).copy()
         self._actuator = hexapod_model.actuator
         self._force6 = np.zeros(6)
+        #: The contact dimension each contact geom has when it has friction (the model's).
+        self._condim = self.model.geom_condim[hexapod_model.contact_geom_ids].copy()
+        self._set_contact_dims()
         self.reset()
 
     # ----------------------------------------------------------------------------- set-up
@@ -247,10 +255,20 @@ class Simulation:
         self._actuator = new
 
     def set_friction(self, mu: float) -> None:
-        """Set the sliding friction coefficient of the floor and of every robot collision geom."""
+        """Set the sliding friction coefficient of the floor and of every robot collision geom
+        (below :data:`FRICTIONLESS` their contacts are frictionless)."""
         if not (math.isfinite(mu) and mu >= 0):
             raise ValueError(f'friction must be a finite number >= 0, got {mu}')
         self.model.geom_friction[self.hm.contact_geom_ids, 0] = mu
+        self._set_contact_dims()
+
+    def _set_contact_dims(self) -> None:
+        """``condim`` 1 (normal force only) for the contact geoms whose sliding friction is
+        below :data:`FRICTIONLESS`, the model's own for the others. MuJoCo takes a contact's
+        dimension from its two geoms at every collision, so it acts from the next step."""
+        ids = self.hm.contact_geom_ids
+        mu = self.model.geom_friction[ids, 0]
+        self.model.geom_condim[ids] = np.where(mu < FRICTIONLESS, 1, self._condim)
 
     def control_step(self) -> None:
         """One control period: PID torque from the current state, then ``n_substeps`` physics
