@@ -6,10 +6,11 @@ out of range, the wrong type (int, float, str, bool, arrays, unset), NaN, ±inf,
 empty and unknown strings, postures in range but out of the legs' reach.  Each set must be
 accepted or refused with a reason, exactly as a model of the node's rules predicts (the specs'
 types and ranges, and the teleop's rules imported from :mod:`hexapod_ros.core.teleop`);
-``get_param`` must then return the accepted value (or the old one), and every node must stay
-alive.  Each example restores the defaults at its end, so the robot keeps standing (gains,
-friction, actuator settings and the real-time factor of the sim are changed only for the length
-of one example, and the physics settings one at a time: see ``PHYSICS``).
+``get_param`` must then return the accepted value (or the old one), every node must stay
+alive, and the robot must never be thrown over.  Each example restores the defaults at its end,
+so the robot keeps standing (gains, friction, actuator settings and the real-time factor of the
+sim are changed only for the length of one example, and the physics settings one at a time: see
+``PHYSICS``).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from hexapod_ros.core import teleop
 from hexapod_ros.core.teleop import POSE_PARAMS, TeleopRules
 from hexapod_ros.nodes import gait_node, ik_node, joint_publisher_node, sim_node, teleop_node
 from hexapod_ros.nodes.params import ParamSpec
+from hexapod_ros.tools.criteria import FALL_TILT_DEG
 from hexapod_ros.tools.harness import ALL_NODES, Probe, Stack
 
 pytestmark = [
@@ -294,6 +296,7 @@ def _run_example(stack, node: str, data) -> None:
     state = dict(defaults)
     sets = data.draw(changes(node, state), label='sets')
     log = []
+    t0 = probe.sim_time
     for name, value in sets:
         if node == names.SIM_NODE and name in PHYSICS:
             others = [n for n in PHYSICS if n != name and not _same(state[n], defaults[n])]
@@ -322,6 +325,13 @@ def _run_example(stack, node: str, data) -> None:
     model[node] = restore(probe, node, state, defaults)
     got = get_all(probe, node)
     assert got == defaults, f'/{node} should be back at its defaults, is {got}'
+    # Judged after every example, so that a fall names the sets that caused it: never thrown
+    # over (nothing stands a robot on its back up again). Sinking is legal: kp 0 lets the
+    # body down onto the floor, and the defaults stand it up again (the last test checks).
+    tilts = [x.tilt_deg for x in probe.odom_since(t0)] if t0 is not None else []
+    assert max(tilts, default=0.0) < FALL_TILT_DEG, (
+        f'/{node} after {log}: the robot was thrown over, tilted {max(tilts):.1f} deg (must '
+        f'stay under {FALL_TILT_DEG:g} deg)')
 
 
 @pytest.mark.parametrize('node', ALL_NODES)
