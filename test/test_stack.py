@@ -7,6 +7,7 @@ services (as ``ros2 param set`` does) and judges motion against sim time.
 from __future__ import annotations
 
 import itertools
+import time
 
 import numpy as np
 import pytest
@@ -22,7 +23,7 @@ pytestmark = [
     pytest.mark.ros,
     pytest.mark.sim,
     pytest.mark.slow,
-    # At real time: test_topic_rates judges wall-clock rates, and the probe records the 18
+    # At real time: test_topic_rates judges the pacing, and the probe records the 18
     # command topics and /joint_states, which a faster sim would outrun.
     pytest.mark.stack(topics=('odom', 'clock', 'joint_states', 'commands', 'contacts', 'feet'),
                       real_time_factor=1.0),
@@ -62,9 +63,20 @@ def test_topic_rates(stack):
         st.wall.clear()
         st.values.clear()
     probe.js_stats.wall.clear()
+    sim0, wall0 = probe.sim_time, time.monotonic()
     probe.spin_for(3.0)
-    rates = [st.rate() for st in probe.commands]
-    assert min(rates) >= 50.0, f'every command topic should carry >= 50 Hz, got {min(rates):.1f}'
+    sim_span, wall_span = probe.sim_time - sim0, time.monotonic() - wall0
+    # Paced from above: never faster than real_time_factor 1 asks; slower only as the machine
+    # is (in lockstep the stack waits for the slowest node), so the rates are judged per
+    # second of sim time, and per wall second against the factor achieved.
+    factor = sim_span / wall_span
+    assert 0.05 < factor <= 1.05, (
+        f'at real_time_factor 1 the sim should run at most at real time, ran {factor:.2f}x')
+    counts = [len(st.wall) for st in probe.commands]
+    per_sim_s = min(counts) / sim_span
+    assert per_sim_s >= 90.0, (
+        f'every command topic should carry >= 90 commands per sim second (one per 10 ms '
+        f'tick), slowest {per_sim_s:.1f} over {sim_span:.2f} s of sim time')
     values = np.concatenate([np.asarray(st.values) for st in probe.commands])
     assert values.size and np.all(np.isfinite(values)), 'command values must all be finite'
     # /joint_states against sim time: one message per 1/300 s of physics.
@@ -73,8 +85,10 @@ def test_topic_rates(stack):
     rate = (len(stamps) - 1) / (stamps[-1] - stamps[0])
     assert abs(rate - 300.0) <= 15.0, (
         f'/joint_states should be 300 Hz +- 5 % in sim time, got {rate:.1f}')
-    wall_rate = probe.js_stats.rate(window=2.0)
-    assert wall_rate > 0.5 * 300.0, f'/joint_states wall rate collapsed: {wall_rate:.1f} Hz'
+    wall_rate = probe.js_stats.rate()
+    assert abs(wall_rate - 300.0 * factor) <= 0.1 * 300.0 * factor, (
+        f'/joint_states should arrive at 300 Hz x the achieved factor {factor:.2f} = '
+        f'{300.0 * factor:.0f} Hz +- 10 % of wall time, got {wall_rate:.1f} Hz')
 
 
 @pytest.mark.parametrize(('name', 'value'), [
