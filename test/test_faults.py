@@ -72,6 +72,8 @@ CYCLE_TIME = 1.0  # /gait default [s]
 #: What the divergence test sets on /mujoco_sim, all in range, in this order (the actuator
 #: first: with the servo's armature or the torque-speed limit kp 10000 stays stable).
 DIVERGING = {'armature': 0.0, 'torque_speed_limit': False, 'kp': 10000.0, 'kd': 0.0}
+#: The sim's real_time_factor while they act.
+DIVERGING_PACE = 0.2
 #: Their defaults, restored in this order (the gains first).
 SIM_DEFAULTS = {
     k: defaults(sim_node.SPECS)[k] for k in ('kp', 'ki', 'kd', 'armature', 'torque_speed_limit')
@@ -264,16 +266,20 @@ def test_diverging_simulation_is_reported_reset_and_recovers(rig):
     # as soon as the odometry shows the reset (the base back over the origin), not at the next
     # 1 Hz /diagnostics: the diverging settings left on for longer reset the robot again and
     # again, and on a busy machine it once lay on its back, undiverged, when they came back.
+    # At a fifth of real time meanwhile (the module runs as fast as it can): the reply to the
+    # reset takes wall time, and the sim time it lets the bang-bang gains act on the reset
+    # robot shrinks with the pace (at full speed they once threw it on its back again).
+    rtf = probe.get_param(names.SIM_NODE, 'real_time_factor')
     try:
-        refused = [r.reason for r in probe.set_params(names.SIM_NODE, DIVERGING)
-                   if not r.successful]
+        refused = [r.reason for r in probe.set_params(
+            names.SIM_NODE, {**DIVERGING, 'real_time_factor': DIVERGING_PACE}) if not r.successful]
         assert not refused, f'the diverging settings should be accepted: {refused}'
         probe.wait_for(
             lambda: any(np.linalg.norm(x.xyz[:2]) < 0.05 for x in probe.odom_since(t0)),
             30.0, 'the reset to the start pose (the base back over the origin)')
     finally:
-        refused = [r.reason for r in probe.set_params(names.SIM_NODE, SIM_DEFAULTS)
-                   if not r.successful]
+        refused = [r.reason for r in probe.set_params(
+            names.SIM_NODE, {**SIM_DEFAULTS, 'real_time_factor': rtf}) if not r.successful]
     assert not refused, f'the default settings should be accepted again: {refused}'
     diag.wait_until(probe, lambda v: v['resets'] > resets0, 30.0,
                     'the sim to report the reset in /diagnostics')
