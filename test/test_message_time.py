@@ -9,8 +9,7 @@ import time
 import pytest
 import rclpy
 from builtin_interfaces.msg import Time as TimeMsg
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from inprocess import InProcess
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -27,30 +26,20 @@ pytestmark = pytest.mark.ros
 SIM_TIME = [Parameter('use_sim_time', value=True)]
 
 
-class Chain:
-    """The gait, IK and joint publisher on sim time in this process (one executor on a context
-    of their own), a driver node that publishes /clock, and what the chain sends back."""
+class Chain(InProcess):
+    """The gait, IK and joint publisher on sim time in this process, a driver node that
+    publishes /clock, and what the chain sends back."""
 
     def __init__(self) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        super().__init__()
         kw = {'context': self.context, 'parameter_overrides': SIM_TIME}
-        self.gait, self.ik, self.jp = GaitNode(**kw), IKNode(**kw), JointPublisherNode(**kw)
-        self.driver = rclpy.create_node('message_time_driver', context=self.context)
+        self.gait, self.ik, self.jp = (self.add(cls(**kw))
+                                       for cls in (GaitNode, IKNode, JointPublisherNode))
+        self.driver = self.add(rclpy.create_node('message_time_driver', context=self.context))
         self.clock_pub = self.driver.create_publisher(ClockMsg, names.CLOCK_TOPIC, STREAM)
         self.targets: list[JointState] = []
         self.driver.create_subscription(JointState, names.JOINT_TARGETS_TOPIC,
                                         self.targets.append, STREAM)
-        self.nodes = (self.gait, self.ik, self.jp, self.driver)
-        for n in self.nodes:
-            self.executor.add_node(n)
-
-    def spin_until(self, predicate, what: str, timeout: float = 20.0) -> None:
-        end = time.monotonic() + timeout
-        while not predicate():
-            assert time.monotonic() < end, f'timed out after {timeout:g} s waiting for {what}'
-            self.executor.spin_once(timeout_sec=0.02)
 
     def tick(self, t_ns: int) -> None:
         """Publish /clock at ``t_ns`` until the IK's joint targets for it come back, then spin
@@ -67,12 +56,6 @@ class Chain:
         self.spin_until(lambda: self.jp.get_clock().now().nanoseconds == t_ns,
                         f'the joint publisher at {t_ns} ns (it reads '
                         f'{self.jp.get_clock().now().nanoseconds} ns)')
-
-    def close(self) -> None:
-        for n in self.nodes:
-            self.executor.remove_node(n)
-            n.destroy_node()
-        rclpy.try_shutdown(context=self.context)
 
 
 @pytest.fixture

@@ -8,8 +8,7 @@ import time
 
 import pytest
 import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from inprocess import InProcess
 from rclpy.parameter import Parameter
 
 from hexapod_ros.nodes.remote_params import ParameterFollower
@@ -19,34 +18,14 @@ pytestmark = pytest.mark.ros
 NAMES = ('kp', 'armature')
 
 
-class Rig:
-    """An executor on a context of its own, and the nodes made on it."""
-
-    def __init__(self) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.nodes: list = []
+class Rig(InProcess):
+    """Plain nodes with some parameters, made on the rig's context."""
 
     def node(self, name: str, namespace: str, **params) -> rclpy.node.Node:
         n = rclpy.create_node(name, namespace=namespace, context=self.context)
         for k, v in params.items():
             n.declare_parameter(k, v)
-        self.executor.add_node(n)
-        self.nodes.append(n)
-        return n
-
-    def spin_until(self, predicate, what: str, timeout: float = 20.0) -> None:
-        end = time.monotonic() + timeout
-        while not predicate():
-            assert time.monotonic() < end, f'timed out after {timeout:g} s waiting for {what}'
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def close(self) -> None:
-        for n in self.nodes:
-            self.executor.remove_node(n)
-            n.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        return self.add(n)
 
 
 @pytest.fixture

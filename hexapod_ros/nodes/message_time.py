@@ -5,9 +5,10 @@ set the node's clock. In the command chain that subscription is redundant: the g
 ``/clock`` subscription of its own (one gait tick per message), and the IK and the joint
 publisher are driven by messages stamped with the tick's sim time and read no clock (their
 timers, e.g. :class:`~hexapod_ros.nodes.remote_params.ParameterFollower`'s, run on the wall
-clock). Each ``/clock`` delivery costs a node about 2.5 % of a core at 100 Hz on the
-development machine (rclpy and Fast DDS, per delivered message; ``docs/design.md``), so the
-chain saves one delivery per tick and node.
+clock). A ``/clock`` delivery is a cost per tick like any message's (the registry's
+``sim_time`` gives the measured figure; ``docs/design.md`` what it is made of). The launch gives
+the IK and the joint publisher no ``use_sim_time``, so the gait saves its second reader; a
+launch that sets ``use_sim_time`` for every node adds none to the chain.
 
 :class:`MessageTime` destroys the time source's ``/clock`` subscription of a node (again after
 any change of ``use_sim_time``: rclpy may create it then) and sets the node's clock from the
@@ -25,10 +26,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.subscription import Subscription
 from rclpy.time import Time
-from rclpy.time_source import TimeSource
-
-#: rclpy's parameter that switches a node to sim time.
-USE_SIM_TIME = 'use_sim_time'
+from rclpy.time_source import USE_SIM_TIME_NAME, TimeSource
 
 
 def time_source_subscriptions(node: Node) -> list[Subscription]:
@@ -59,5 +57,5 @@ class MessageTime:
             self._node.destroy_subscription(sub)
 
     def _on_set(self, parameters: Iterable[Parameter]) -> None:
-        if any(p.name == USE_SIM_TIME for p in parameters):
+        if any(p.name == USE_SIM_TIME_NAME for p in parameters):
             self._drop_clock_reader()

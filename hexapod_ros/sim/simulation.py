@@ -41,8 +41,8 @@ from hexapod_ros.sim.model import HexapodModel
 DEFAULT_MAX_SPEED = 100.0
 #: Sliding friction below which a contact is frictionless (MuJoCo ``condim`` 1 instead of the
 #: model's): MuJoCo's pyramidal friction cone is ill-conditioned as the coefficient goes to 0.
-#: Measured on the standing robot (``test_simulation``): 5e-4 and up stands; 1e-4 threw it on
-#: its back; 1e-6 and 0 diverged (the base launched 60 m, mjWARN_BADQACC).
+#: Measured on the standing robot (``test/test_sim_physics.py``): 5e-4 and up stands; 1e-4
+#: threw it on its back; 1e-6 and 0 diverged (the base launched 60 m, mjWARN_BADQACC).
 FRICTIONLESS = 1e-3
 
 _DIVERGENCE_WARNINGS = (
