@@ -299,6 +299,48 @@ def test_with_a_command_delay_a_set_acts_from_its_tick_plus_the_delay(hm) -> Non
         range(1, rig.published[-1] + 1)), (
         f'released: the state of t + 2 published, every step once and in order: '
         f'{rig.published[-5:]}')
+    rig.run_for(0.1)
+    assert rig.loop.steps == tick + 4 * EVERY and rig.loop.stalls == 0, (
+        'the set for t + 2 that stood in for t + 1 must still act for t + 2: the loop should '
+        f'step on to t + 4 and wait there for the set of t + 3, stopped at {rig.loop.steps} '
+        f'(tick t = {tick}) with {rig.loop.stalls} stalls')
+    assert rig.published[-1] == tick + 4 * EVERY - 1, (
+        f'the state of t + 3 went out with the set for t + 2: published up to '
+        f'{rig.published[-1]}')
+
+
+@pytest.mark.parametrize('delay', [0, 1])
+def test_publishing_a_tick_state_does_not_delay_the_steps(hm, delay) -> None:
+    """Publishing a tick's state takes wall time (in the node about 0.7 ms: joint states,
+    odometry, IMU, contacts, /clock); the next step is paced from the clock after it. With
+    command_delay 1 that state is held and published when the loop looks at the next tick;
+    pacing from the clock read before it made every first step of a tick 0.7 ms late
+    (measured in the stack: jitter p50 0.73 ms, against 0.02 ms free-running)."""
+    cost = 0.0007
+    rig = Rig(hm, delay=delay)
+
+    def publish(steps: int) -> None:  # an instant pipeline, publishing that takes ``cost``
+        if steps % EVERY == 0:
+            rig.wall.now += cost
+            rig.send(stamp_ns=rig.loop.time.ns(steps))
+
+    rig.loop._after_step = publish
+
+    def run(seconds: float) -> None:  # as the node's executor does: wait what advance() asks
+        end = rig.wall.now + seconds
+        while rig.wall.now < end:
+            wait = rig.loop.advance()  # first: publishing moves the clock
+            rig.wall.now += wait
+
+    run(0.5)
+    assert rig.loop.synced and rig.loop.stalls == 0, 'the instant pipeline keeps it synced'
+    rig.loop.periods.clear()
+    run(1.0)
+    timing = rig.loop.timing()
+    assert timing['loop_period_samples'] >= 290, f'a second of steps: {timing}'
+    assert timing['loop_jitter_max_ms'] < 0.01, (
+        f'command_delay {delay}: every step on its 3.333 ms schedule despite {cost * 1e3} ms '
+        f'of publishing per tick, got jitter max {timing["loop_jitter_max_ms"]:.3f} ms')
 
 
 @pytest.mark.parametrize('delay', [-1, 0.5, 2])

@@ -197,10 +197,16 @@ class CommandGate:
 
     def take(self, t_ns: int) -> np.ndarray:
         """The values of the oldest complete set stamped ``>= t_ns`` (normally exactly
-        ``t_ns``), dropping it and every older one; call only when :meth:`ready`."""
+        ``t_ns``), dropping every older one, and that one too if it is for ``t_ns``; call only
+        when :meth:`ready`. A newer set that stands in for a missing one stays for its own
+        tick: with a ``command_delay`` the state of the tick after it goes out only once it is
+        in, so taking it would leave that tick waiting for a set that cannot come."""
         while self._sets[0][0] < t_ns:
             self._sets.popleft()
-        return self._sets.popleft()[1]
+        stamp, values = self._sets[0]
+        if stamp == t_ns:
+            self._sets.popleft()
+        return values.copy()
 
     def clear(self) -> None:
         """Forget the complete sets and start collecting the next one (it needs a companion
@@ -370,6 +376,9 @@ class SimLoop:
                 wait = self._tick(now)
                 if wait is not None:
                     return wait
+                # _tick may have published the held state of the tick (command_delay > 0),
+                # which takes wall time: pace the step from the clock after it, not before.
+                now = self.clock()
             if not self.unpaced:
                 sim_time = self.time.seconds(self.steps)
                 if self.pacer.behind(now, sim_time):
@@ -405,7 +414,7 @@ class SimLoop:
             self._wait_start = None
             self._released = self.steps
             if before >= 0:  # else no tick came before: the start pose acts
-                self._pending = self.gate.take(wanted)  # the gate's copy, no longer kept
+                self._pending = self.gate.take(wanted)  # a copy: the loop's own
                 self._dirty = True
             self._publish_held()
             return None
