@@ -166,6 +166,16 @@ def sim_alone_rtf(readings: int, rtf: float = 50.0) -> list[float]:
         stack.stop()
 
 
+def main_thread_wakeups(pid: int) -> int:
+    """Voluntary context switches of the main thread of ``pid`` so far (``/proc``): how often
+    it slept and was woken (a node's executor runs its callbacks in that thread)."""
+    with open(f'/proc/{pid}/status') as f:
+        for line in f:
+            if line.startswith('voluntary_ctxt_switches:'):
+                return int(line.split()[1])
+    raise RuntimeError(f'no voluntary_ctxt_switches in /proc/{pid}/status')
+
+
 @dataclass
 class StackFigures:
     """What :func:`stack_at_real_time` measured."""
@@ -174,14 +184,20 @@ class StackFigures:
     rss_mb: float  # resident memory of the processes together [MB]
     diagnostics: dict[str, float]  # the sim's /diagnostics at the end of the CPU window
     latency_s: list[float]  # parameter set -> first changed command [s]
+    standing_cpu: dict[str, float]  # process -> % of one core, standing, teleop idle ({}: not
+    # measured)
+    standing_wakeups: dict[str, float]  # process -> wake-ups of its main (Python) thread per
+    # second over the same window
 
 
 def stack_at_real_time(cpu_window: float, latency_trials: int,
                        single_process: bool = False, lockstep: bool = True,
-                       command_delay: int = lockstep_rules.COMMAND_DELAY) -> StackFigures:
+                       command_delay: int = lockstep_rules.COMMAND_DELAY,
+                       standing_window: float = 0.0) -> StackFigures:
     """All five nodes at real time (in their own processes, or in one; in lockstep or
-    free-running; with the sim's ``command_delay``): CPU and memory while walking forward, the
-    loop timing from the sim's diagnostics, then (idle) the parameter-to-command latency
+    free-running; with the sim's ``command_delay``): CPU while standing with the teleop idle
+    over ``standing_window`` s (0: not measured), then CPU and memory while walking forward,
+    the loop timing from the sim's diagnostics, then (idle) the parameter-to-command latency
     (``latency_trials`` 0: not measured)."""
     name = 'hexapod_benchmark_one' if single_process else 'hexapod_benchmark'
     overrides = {names.SIM_NODE: {'real_time_factor': 1.0, 'lockstep': lockstep,
@@ -189,9 +205,16 @@ def stack_at_real_time(cpu_window: float, latency_trials: int,
     with _stack(('clock',), name, overrides=overrides, single_process=single_process) as (
             stack, probe, diag):
         watch = CommandWatch(probe)
+        pids = {n: p.pid for n, p in stack.procs.items()}
+        standing, wakeups = {}, {}
+        if standing_window:
+            before = {n: main_thread_wakeups(p) for n, p in pids.items()}
+            t0 = time.monotonic()
+            standing = cpu_percent(pids, probe.spin_for, standing_window)
+            elapsed = time.monotonic() - t0
+            wakeups = {n: (main_thread_wakeups(p) - before[n]) / elapsed for n, p in pids.items()}
         probe.set_or_raise(names.TELEOP_NODE, 'motion', 'forward')
         probe.wait_sim(2.0)
-        pids = {n: p.pid for n, p in stack.procs.items()}
         rss = sum(rss_bytes(p) for p in pids.values()) / 1e6
         cpu = cpu_percent(pids, probe.spin_for, cpu_window)
         d = diag.wait_next(probe)
@@ -201,7 +224,8 @@ def stack_at_real_time(cpu_window: float, latency_trials: int,
             probe.wait_sim(2.0)
             latency = set_to_command_latency(probe, watch, latency_trials)
             probe.set_or_raise(names.TELEOP_NODE, 'body_pitch', 0.0)
-        return StackFigures(cpu=cpu, rss_mb=rss, diagnostics=d, latency_s=latency)
+        return StackFigures(cpu=cpu, rss_mb=rss, diagnostics=d, latency_s=latency,
+                            standing_cpu=standing, standing_wakeups=wakeups)
 
 
 def walk_against_reference(real_time_factor: float = 0.0, busy: int = 0, lockstep: bool = True,

@@ -326,7 +326,7 @@ def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
     window = 4.0 if quick else 10.0
     trials = 3 if quick else 9
     log('benchmark: the stack at real time ...')
-    fig = bs.stack_at_real_time(window, trials)
+    fig = bs.stack_at_real_time(window, trials, standing_window=window / 2)
     rows += stack_rows(fig, window)
     log('benchmark: the stack free-running at real time ...')
     free = bs.stack_at_real_time(window, 0, lockstep=False)
@@ -395,6 +395,18 @@ def stack_rows(fig, window: float) -> list[Row]:
         *(Row(f'cpu_percent_{node}', f'CPU, {node}', fig.cpu[node], '% of one core')
           for node in sorted(fig.cpu, key=fig.cpu.get, reverse=True)),
         Row('stack_rss_mb', 'memory, whole stack (RSS of the 5 PIDs)', fig.rss_mb, 'MB'),
+        *([Row('standing_cpu_percent', 'CPU, whole stack standing at real time (teleop idle)',
+               sum(fig.standing_cpu.values()), '% of one core',
+               f'{window / 2:g} s window before the walk; the gait ticks with the sim'),
+           Row('standing_cpu_percent_teleop', 'CPU, teleop idle',
+               fig.standing_cpu[names.TELEOP_NODE], '% of one core', 'no timer while idle'),
+           Row('standing_wakeups_teleop', 'wake-ups of the idle teleop',
+               fig.standing_wakeups[names.TELEOP_NODE], 'per s',
+               "its main thread's voluntary context switches (the executor's thread)"),
+           Row('standing_wakeups_gait', 'wake-ups of the standing gait',
+               fig.standing_wakeups[names.GAIT_NODE], 'per s',
+               'it ticks with the sim (100 Hz) by design: lockstep needs every tick')]
+          if fig.standing_cpu else []),
         Row('stack_rtf', 'achieved real-time factor (stack, asked 1)',
             d['achieved_real_time_factor'], 'x', 'from /diagnostics'),
         Row('stalls', 'lockstep stalls (waits that timed out)', d['stalls'], '',
