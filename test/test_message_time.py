@@ -1,6 +1,8 @@
 """hexapod_ros.nodes.message_time on the real gait, IK and joint publisher nodes over Fast DDS:
 on sim time the command chain has one ``/clock`` reader (the gait's own, not rclpy's time
-source's), and each node's clock is the sim time of the message that last drove it."""
+source's), and each node's clock is the sim time of the message that last drove it; the teleop
+reads no /clock while idle (its pose stamps come from a reader no executor spins) and streams
+cmd_vel per period of sim time while moving."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ import time
 import pytest
 import rclpy
 from builtin_interfaces.msg import Time as TimeMsg
+from geometry_msgs.msg import PoseStamped, Twist
 from inprocess import InProcess
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -19,7 +22,8 @@ from hexapod_ros.nodes.gait_node import GaitNode
 from hexapod_ros.nodes.ik_node import IKNode
 from hexapod_ros.nodes.joint_publisher_node import JointPublisherNode
 from hexapod_ros.nodes.message_time import time_source_subscriptions
-from hexapod_ros.nodes.qos import STREAM
+from hexapod_ros.nodes.qos import LATCHED, STREAM
+from hexapod_ros.nodes.teleop_node import TeleopNode
 
 pytestmark = pytest.mark.ros
 
@@ -102,3 +106,119 @@ def test_switching_use_sim_time_brings_no_clock_reader_back(chain: Chain) -> Non
     chain.tick(3_000_000_000)
     assert chain.ik.get_clock().now().nanoseconds == 3_000_000_000, (
         'back on sim time, the IK clock should follow the foot targets again')
+
+
+class Teleop(InProcess):
+    """The teleop on sim time in this process, and a driver that publishes /clock and keeps
+    the twists and body poses the teleop sends."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.teleop = self.add(TeleopNode(context=self.context, parameter_overrides=SIM_TIME))
+        self.driver = self.add(rclpy.create_node('teleop_time_driver', context=self.context))
+        self.clock_pub = self.driver.create_publisher(ClockMsg, names.CLOCK_TOPIC, STREAM)
+        self.twists: list[Twist] = []
+        self.poses: list[PoseStamped] = []
+        self.driver.create_subscription(Twist, names.CMD_VEL_TOPIC, self.twists.append, STREAM)
+        self.driver.create_subscription(PoseStamped, names.BODY_POSE_TOPIC, self.poses.append,
+                                        LATCHED)
+        max_twist = Twist()  # what the gait would publish, so that motion twists are not zero
+        max_twist.linear.x, max_twist.linear.y, max_twist.angular.z = 0.2, 0.1, 0.5
+        self.max_pub = self.driver.create_publisher(Twist, names.MAX_VELOCITY_TOPIC, LATCHED)
+        self.max_pub.publish(max_twist)
+
+    def clock(self, t_ns: int, spin: float = 0.0) -> None:
+        """/clock at ``t_ns``, then spin for ``spin`` wall seconds."""
+        self.clock_pub.publish(ClockMsg(clock=TimeMsg(sec=t_ns // 10**9, nanosec=t_ns % 10**9)))
+        end = time.monotonic() + spin
+        while True:
+            self.executor.spin_once(timeout_sec=0.002)
+            if time.monotonic() >= end:
+                return
+
+    def set(self, name: str, value) -> None:
+        result = self.teleop.set_parameters([Parameter(name, value=value)])[0]
+        assert result.successful, f'/teleop refused {name}={value!r}: {result.reason}'
+
+    def pose_stamp_after(self, name: str, value) -> int:
+        """Set ``name``; the stamp [ns] of the body pose it publishes."""
+        self.poses.clear()
+        self.set(name, value)
+        self.spin_until(lambda: self.poses, f'a body pose after {name}={value!r}')
+        stamp = self.poses[-1].header.stamp
+        return stamp.sec * 10**9 + stamp.nanosec
+
+
+@pytest.fixture
+def teleop():
+    t = Teleop()
+    try:
+        yield t
+    finally:
+        t.close()
+
+
+def test_the_idle_teleop_reads_no_clock_and_stamps_poses_with_the_newest(teleop) -> None:
+    node = teleop.teleop
+    assert clock_readers(node) == [] and time_source_subscriptions(node) == [], (
+        f'idle on sim time the teleop should have no /clock subscription an executor spins '
+        f'(each would wake it at every tick), got {clock_readers(node)}')
+    end = time.monotonic() + 20.0
+    pitch = 1.0
+    while teleop.pose_stamp_after('body_pitch', pitch) != 5_000_000_000:
+        assert time.monotonic() < end, 'the polled /clock reader never got /clock(5 s)'
+        teleop.clock(5_000_000_000, spin=0.05)  # again until its reader has matched
+        pitch = -pitch
+    for t_ns in (5_010_000_000, 5_020_000_000, 9_000_000_000):
+        teleop.clock(t_ns, spin=0.2)
+        pitch = -pitch
+        stamp = teleop.pose_stamp_after('body_pitch', pitch)
+        assert stamp == t_ns, (
+            f'a body pose set after /clock {t_ns} ns should be stamped {t_ns} ns (the newest '
+            f'sample), got {stamp} ns')
+    assert clock_readers(node) == [], 'still idle: still no /clock subscription'
+
+
+def test_moving_on_sim_time_streams_each_period_of_sim_time(teleop) -> None:
+    node = teleop.teleop
+    teleop.set('motion', 'forward')
+    assert clock_readers(node) == ['/clock'], (
+        f'moving on sim time the teleop streams from /clock, readers {clock_readers(node)}')
+    t_ns = 1_000_000_000
+    end = time.monotonic() + 20.0
+    teleop.twists.clear()
+    while sum(tw.linear.x > 0 for tw in teleop.twists) < 2:  # max twist in, stream running
+        assert time.monotonic() < end, 'no cmd_vel stream from /clock within 20 s'
+        t_ns += 10_000_000
+        teleop.clock(t_ns, spin=0.01)
+    teleop.twists.clear()
+    for _ in range(200):  # 2 s of sim time at 100 Hz
+        t_ns += 10_000_000
+        teleop.clock(t_ns, spin=0.004)
+    teleop.clock(t_ns, spin=0.2)
+    assert 19 <= len(teleop.twists) <= 21, (
+        f'rate 10 Hz of sim time: 20 twists in 2 s of /clock, got {len(teleop.twists)}')
+    assert all(tw.linear.x > 0 for tw in teleop.twists), 'forward twists'
+    teleop.twists.clear()
+    teleop.set('motion', 'idle')
+    assert clock_readers(node) == [], 'idle again: the /clock subscription is gone'
+    for _ in range(50):
+        t_ns += 10_000_000
+        teleop.clock(t_ns, spin=0.004)
+    teleop.clock(t_ns, spin=0.2)
+    assert [tw.linear.x for tw in teleop.twists] == [0.0], (
+        f'idle: one zero twist and no stream, got {[tw.linear.x for tw in teleop.twists]}')
+
+
+def test_moving_on_wall_time_streams_from_a_timer(teleop) -> None:
+    node = teleop.teleop
+    teleop.set('motion', 'forward')
+    teleop.set('use_sim_time', False)
+    assert clock_readers(node) == [] and time_source_subscriptions(node) == [], (
+        f'on wall time no /clock reader, got {clock_readers(node)}')
+    teleop.twists.clear()
+    teleop.clock(0, spin=1.0)
+    assert 7 <= len(teleop.twists) <= 12, (
+        f'10 Hz of wall time: about 10 twists in 1 s, got {len(teleop.twists)}')
+    teleop.set('use_sim_time', True)
+    assert clock_readers(node) == ['/clock'], 'back on sim time: the stream is /clock again'

@@ -152,8 +152,12 @@ def test_each_command_stream_joins_one_stack(stacks, ns) -> None:
         assert not foreign, f'{full} has subscribers of another namespace: {foreign}'
     clock_subs = {(i.node_name, i.node_namespace)
                   for i in probe.get_subscriptions_info_by_topic(f'{ns}/clock')}
-    for node in (names.TELEOP_NODE, names.GAIT_NODE):
-        assert (node, ns) in clock_subs, f'{ns}/{node} should follow {ns}/clock: {clock_subs}'
+    assert (names.GAIT_NODE, ns) in clock_subs, (
+        f'{ns}/{names.GAIT_NODE} should follow {ns}/clock: {clock_subs}')
+    # The teleop's clock: its polled reader (a hidden helper node) while idle, its own
+    # subscription too while moving (hexapod_ros.nodes.message_time.PolledClock).
+    teleop = {(names.TELEOP_NODE, ns), (f'_{names.TELEOP_NODE}_clock', ns)}
+    assert teleop & clock_subs, f'{ns}/{names.TELEOP_NODE} should follow {ns}/clock: {clock_subs}'
     root_clock = {(i.node_name, i.node_namespace)
                   for i in probe.get_subscriptions_info_by_topic('/clock')}
     assert not {s for s in root_clock if s[1] in NAMESPACES}, (

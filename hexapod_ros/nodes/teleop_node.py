@@ -5,10 +5,14 @@ polled; here the user's choices are this node's parameters (``ros2 param set /te
 validated when set, and published as messages:
 
 - ``motion`` -> ``/hexapod/cmd_vel`` (geometry_msgs/Twist), streamed at ``rate`` (on the node's
-  clock: sim time with ``use_sim_time``) while not idle and one zero twist when it becomes idle,
-  so other tools can drive the same topic when the teleop is idle. The stream's timer exists
-  only while moving: idle, the node wakes only for parameter changes, the gait's max twist and,
-  on sim time, rclpy's own ``/clock`` subscription (every tick);
+  clock) while not idle and one zero twist when it becomes idle, so other tools can drive the
+  same topic when the teleop is idle. The stream exists only while moving: on wall time a
+  timer, on sim time (``use_sim_time``) a ``/clock`` subscription that sends a twist each
+  ``1 / rate`` s of sim time. Idle, the node wakes only for parameter changes and the gait's
+  max twist: rclpy's own ``/clock`` reader is destroyed
+  (:class:`~hexapod_ros.nodes.message_time.MessageTime`), and the sim time that stamps a body
+  pose is taken from a reader no executor spins
+  (:class:`~hexapod_ros.nodes.message_time.PolledClock`);
 - ``gait`` -> ``/hexapod/gait_pattern`` (std_msgs/String, latched);
 - ``posture`` and ``body_*`` -> ``/hexapod/body_pose_cmd`` (geometry_msgs/PoseStamped, latched):
   the pose of ``base_link`` in the ground frame, attitude in the paper's convention
@@ -28,6 +32,8 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped, Twist
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.time_source import USE_SIM_TIME_NAME
+from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import String
 
 from hexapod_ros import names
@@ -35,6 +41,7 @@ from hexapod_ros.core import postures, teleop
 from hexapod_ros.core.gait import PATTERNS, GaitEngine
 from hexapod_ros.core.geometry import quat_from_rpy
 from hexapod_ros.core.teleop import MOTIONS, POSE_PARAMS, Value
+from hexapod_ros.nodes.message_time import MessageTime, PolledClock
 from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, declare, defaults, keyword_defaults
 from hexapod_ros.nodes.qos import LATCHED, STREAM
 from hexapod_ros.nodes.runner import run
@@ -91,8 +98,13 @@ class TeleopNode(Node):
         self.create_subscription(Twist, names.MAX_VELOCITY_TOPIC, self._on_max_twist, LATCHED)
         self._guard = ParameterGuard(self, SPECS, self._apply, self._cross_check,
                                      expand=teleop.expand_posture)
+        self._time = MessageTime(self)  # no rclpy /clock reader: idle, nothing wakes the node
+        self._polled = PolledClock(self, self._time)
         self._timer = None
+        self._clock_sub = None
+        self._next_ns: int | None = None  # sim time of the next streamed twist [ns]
         self._stream()
+        self.add_post_set_parameters_callback(self._on_set)
         self._publish_pose()
         self._publish_gait()
         self.get_logger().info(
@@ -113,18 +125,53 @@ class TeleopNode(Node):
         if 'motion' in changed or 'speed' in changed:
             self._tick(force=True)
 
-    def _stream(self) -> None:
-        """The cmd_vel stream's timer: at ``rate`` while moving, none while idle."""
+    def _stream(self, sim_time: bool | None = None) -> None:
+        """The cmd_vel stream while moving (a wall timer, or on sim time a ``/clock``
+        subscription), nothing while idle. ``sim_time``: ``use_sim_time`` (None: as set)."""
         if self._timer is not None:
             self.destroy_timer(self._timer)
             self._timer = None
-        if self._values['motion'] != 'idle':
+        if self._clock_sub is not None:
+            self.destroy_subscription(self._clock_sub)
+            self._clock_sub = None
+        self._next_ns = None
+        if self._values['motion'] == 'idle':
+            return
+        if sim_time is None:
+            sim_time = bool(self.get_parameter(USE_SIM_TIME_NAME).value)
+        if sim_time:
+            self._clock_sub = self.create_subscription(
+                ClockMsg, names.CLOCK_TOPIC, self._on_clock, STREAM)
+        else:
             self._timer = self.create_timer(1.0 / float(self._values['rate']), self._tick)
+
+    def _on_set(self, parameters) -> None:
+        for p in parameters:
+            if p.name == USE_SIM_TIME_NAME:
+                self._stream(bool(p.value))
+
+    def _on_clock(self, msg: ClockMsg) -> None:
+        """Moving on sim time: a twist each ``1 / rate`` s of it (the first one period after
+        the stream began; a clock that went back, e.g. a restarted sim, starts it again)."""
+        self._time.set(msg.clock)
+        t = msg.clock.sec * 10**9 + msg.clock.nanosec
+        period = round(1e9 / float(self._values['rate']))
+        if self._next_ns is None or t < self._next_ns - period:
+            self._next_ns = t + period
+        elif t >= self._next_ns:
+            self._next_ns += period
+            if self._next_ns <= t:  # more than a period between two clocks: from this one
+                self._next_ns = t + period
+            self._tick()
+
+    def destroy_node(self) -> None:
+        self._polled.destroy()
+        super().destroy_node()
 
     def _publish_pose(self) -> None:
         xyz, rpy = self._rules.body_pose(self._values).to_arrays()
         msg = PoseStamped()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = self._polled.now().to_msg()
         msg.header.frame_id = names.GROUND_FRAME
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(a) for a in xyz)
         o = msg.pose.orientation
