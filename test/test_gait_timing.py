@@ -12,6 +12,7 @@ from hexapod_ros.core.gait_timing import (
     CMD_VEL_TIMEOUT,
     MAX_DT,
     StampClock,
+    StreamSchedule,
     TickClock,
     TwistWatchdog,
 )
@@ -89,3 +90,37 @@ def test_the_stamp_clock_advances_by_the_stamps_never_back_and_at_most_max_dt(
     assert times[0] == 0.0, 'the first stamp starts it'
     assert times[-1] == pytest.approx(expected), f'{stamps} -> {times}'
     assert all(b >= a for a, b in itertools.pairwise(times)), f'never back: {times}'
+
+
+TICK = 10_000_000  # [ns] a 100 Hz clock
+
+
+def _sends(schedule: StreamSchedule, ticks) -> list[int]:
+    return [t for t in ticks if schedule.due(t)]
+
+
+def test_the_stream_sends_once_per_period_from_one_period_after_the_first_tick() -> None:
+    sent = _sends(StreamSchedule(100_000_000), range(5 * TICK, 5 * TICK + 200 * TICK, TICK))
+    assert sent == [5 * TICK + k * 100_000_000 for k in range(1, 20)], (
+        f'10 Hz on a 100 Hz clock: every 10th tick from one period after the first, got {sent}')
+
+
+def test_a_late_tick_sends_once_and_the_schedule_goes_on_from_it() -> None:
+    s = StreamSchedule(100_000_000)
+    ticks = [0, 100_000_000, 550_000_000, 560_000_000, 640_000_000, 650_000_000]
+    assert _sends(s, ticks) == [100_000_000, 550_000_000, 650_000_000], (
+        'a gap of 4.5 periods sends once at the late tick, then one period after it')
+
+
+def test_a_clock_that_went_back_starts_the_stream_again() -> None:
+    s = StreamSchedule(100_000_000)
+    assert _sends(s, [0, 100_000_000, 200_000_000]) == [100_000_000, 200_000_000]
+    assert _sends(s, [250_000_000, 300_000_000]) == [300_000_000], 'on schedule'
+    assert _sends(s, [0, 50_000_000, 100_000_000]) == [100_000_000], (
+        'a tick before the last send (a restarted sim): one period after the new first tick')
+
+
+@pytest.mark.parametrize('period', [0, -1])
+def test_a_stream_period_must_be_positive(period: int) -> None:
+    with pytest.raises(ValueError, match='period_ns must be > 0'):
+        StreamSchedule(period)

@@ -13,8 +13,13 @@
   ``0 .. MAX_DT``, for a node timed by what it receives (the joint publisher's start-up ramp): a
   stamp out of order, or a tool's wall-clock stamp among sim-time ones, moves it by at most
   ``MAX_DT`` and never backwards.
+- :class:`StreamSchedule`: when a stream timed by a clock's ticks (the teleop's cmd_vel on sim
+  time) sends: one message per ``period`` of that clock, the first one period after the first
+  tick; a late tick sends once and the schedule goes on from it (no burst to catch up); a tick
+  before the last send (the clock went back: a restarted sim) starts the schedule again.
 
-Times are passed in [s]; nothing here reads a clock. Pure Python; no ROS.
+Times are passed in [s] (the schedule in integer [ns], as stamps come); nothing here reads a
+clock. Pure Python; no ROS.
 """
 
 from __future__ import annotations
@@ -100,3 +105,28 @@ class StampClock:
             self.time += min(max(stamp - self._last, 0.0), self.max_dt)
         self._last = stamp
         return self.time
+
+
+class StreamSchedule:
+    """When a stream timed by a clock's ticks sends (see the module docstring).
+
+    :param period_ns: time between two messages [ns], > 0.
+    """
+
+    def __init__(self, period_ns: int) -> None:
+        if not period_ns > 0:
+            raise ValueError(f'period_ns must be > 0, got {period_ns}')
+        self.period_ns = int(period_ns)
+        self._next: int | None = None
+
+    def due(self, t_ns: int) -> bool:
+        """A tick at ``t_ns`` [ns]: True if a message is due at it."""
+        period, nxt = self.period_ns, self._next
+        if nxt is None or t_ns < nxt - period:
+            self._next = t_ns + period
+            return False
+        if t_ns < nxt:
+            return False
+        nxt += period
+        self._next = nxt if nxt > t_ns else t_ns + period
+        return True

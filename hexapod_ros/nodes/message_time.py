@@ -91,11 +91,6 @@ class PolledClock:
         self._reader = self._reader_node.create_subscription(
             ClockMsg, names.CLOCK_TOPIC, lambda _msg: None, 1)
 
-    @property
-    def topic_name(self) -> str:
-        """The resolved topic of the reader (``/clock`` unless remapped)."""
-        return self._reader.topic_name
-
     def now(self) -> Time:
         """The node's time after taking the newest ``/clock`` sample, if one came since the last
         call (else the time it had); on wall time the wall time."""

@@ -39,6 +39,7 @@ from std_msgs.msg import String
 from hexapod_ros import names
 from hexapod_ros.core import postures, teleop
 from hexapod_ros.core.gait import PATTERNS, GaitEngine
+from hexapod_ros.core.gait_timing import StreamSchedule
 from hexapod_ros.core.geometry import quat_from_rpy
 from hexapod_ros.core.teleop import MOTIONS, POSE_PARAMS, Value
 from hexapod_ros.nodes.message_time import MessageTime, PolledClock
@@ -102,7 +103,7 @@ class TeleopNode(Node):
         self._polled = PolledClock(self, self._time)
         self._timer = None
         self._clock_sub = None
-        self._next_ns: int | None = None  # sim time of the next streamed twist [ns]
+        self._schedule: StreamSchedule | None = None  # the sim-time stream's, while moving
         self._stream()
         self.add_post_set_parameters_callback(self._on_set)
         self._publish_pose()
@@ -125,43 +126,33 @@ class TeleopNode(Node):
         if 'motion' in changed or 'speed' in changed:
             self._tick(force=True)
 
-    def _stream(self, sim_time: bool | None = None) -> None:
+    def _stream(self) -> None:
         """The cmd_vel stream while moving (a wall timer, or on sim time a ``/clock``
-        subscription), nothing while idle. ``sim_time``: ``use_sim_time`` (None: as set)."""
+        subscription), nothing while idle."""
         if self._timer is not None:
             self.destroy_timer(self._timer)
             self._timer = None
         if self._clock_sub is not None:
             self.destroy_subscription(self._clock_sub)
             self._clock_sub = None
-        self._next_ns = None
         if self._values['motion'] == 'idle':
             return
-        if sim_time is None:
-            sim_time = bool(self.get_parameter(USE_SIM_TIME_NAME).value)
-        if sim_time:
+        period = 1.0 / float(self._values['rate'])
+        if self.get_parameter(USE_SIM_TIME_NAME).value:
+            self._schedule = StreamSchedule(round(period * 1e9))
             self._clock_sub = self.create_subscription(
                 ClockMsg, names.CLOCK_TOPIC, self._on_clock, STREAM)
         else:
-            self._timer = self.create_timer(1.0 / float(self._values['rate']), self._tick)
+            self._timer = self.create_timer(period, self._tick)
 
     def _on_set(self, parameters) -> None:
-        for p in parameters:
-            if p.name == USE_SIM_TIME_NAME:
-                self._stream(bool(p.value))
+        if any(p.name == USE_SIM_TIME_NAME for p in parameters):
+            self._stream()  # rclpy has stored the new value before post-set callbacks
 
     def _on_clock(self, msg: ClockMsg) -> None:
-        """Moving on sim time: a twist each ``1 / rate`` s of it (the first one period after
-        the stream began; a clock that went back, e.g. a restarted sim, starts it again)."""
+        """Moving on sim time: a twist each ``1 / rate`` s of it (:class:`StreamSchedule`)."""
         self._time.set(msg.clock)
-        t = msg.clock.sec * 10**9 + msg.clock.nanosec
-        period = round(1e9 / float(self._values['rate']))
-        if self._next_ns is None or t < self._next_ns - period:
-            self._next_ns = t + period
-        elif t >= self._next_ns:
-            self._next_ns += period
-            if self._next_ns <= t:  # more than a period between two clocks: from this one
-                self._next_ns = t + period
+        if self._schedule.due(msg.clock.sec * 10**9 + msg.clock.nanosec):
             self._tick()
 
     def destroy_node(self) -> None:

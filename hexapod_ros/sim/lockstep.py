@@ -204,9 +204,10 @@ class CommandGate:
         while self._sets[0][0] < t_ns:
             self._sets.popleft()
         stamp, values = self._sets[0]
-        if stamp == t_ns:
-            self._sets.popleft()
-        return values.copy()
+        if stamp != t_ns:
+            return values.copy()  # it stays: the loop gets its own copy
+        self._sets.popleft()
+        return values
 
     def clear(self) -> None:
         """Forget the complete sets and start collecting the next one (it needs a companion
@@ -414,7 +415,7 @@ class SimLoop:
             self._wait_start = None
             self._released = self.steps
             if before >= 0:  # else no tick came before: the start pose acts
-                self._pending = self.gate.take(wanted)  # a copy: the loop's own
+                self._pending = self.gate.take(wanted)  # the loop's own: no longer the gate's
                 self._dirty = True
             self._publish_held()
             return None

@@ -28,7 +28,14 @@ from dataclasses import dataclass
 from hexapod_ros import names
 from hexapod_ros.sim import lockstep as lockstep_rules
 from hexapod_ros.tools import reproduce
-from hexapod_ros.tools.benchmark import DiagnosticsLog, cpu_percent, rss_bytes
+from hexapod_ros.tools.benchmark import (
+    DiagnosticsLog,
+    cpu_percent,
+    cpu_seconds,
+    main_thread_wakeups,
+    rates,
+    rss_bytes,
+)
 
 #: Command topics watched for the latency: femur and tibia of the two front legs, which a
 #: change of body_pitch moves (a few topics, so the probe keeps up on a busy machine).
@@ -166,16 +173,6 @@ def sim_alone_rtf(readings: int, rtf: float = 50.0) -> list[float]:
         stack.stop()
 
 
-def main_thread_wakeups(pid: int) -> int:
-    """Voluntary context switches of the main thread of ``pid`` so far (``/proc``): how often
-    it slept and was woken (a node's executor runs its callbacks in that thread)."""
-    with open(f'/proc/{pid}/status') as f:
-        for line in f:
-            if line.startswith('voluntary_ctxt_switches:'):
-                return int(line.split()[1])
-    raise RuntimeError(f'no voluntary_ctxt_switches in /proc/{pid}/status')
-
-
 @dataclass
 class StackFigures:
     """What :func:`stack_at_real_time` measured."""
@@ -208,11 +205,10 @@ def stack_at_real_time(cpu_window: float, latency_trials: int,
         pids = {n: p.pid for n, p in stack.procs.items()}
         standing, wakeups = {}, {}
         if standing_window:
-            before = {n: main_thread_wakeups(p) for n, p in pids.items()}
-            t0 = time.monotonic()
-            standing = cpu_percent(pids, probe.spin_for, standing_window)
-            elapsed = time.monotonic() - t0
-            wakeups = {n: (main_thread_wakeups(p) - before[n]) / elapsed for n, p in pids.items()}
+            r = rates(pids, {'cpu': cpu_seconds, 'wakeups': main_thread_wakeups},
+                      probe.spin_for, standing_window)
+            standing = {n: 100.0 * v for n, v in r['cpu'].items()}
+            wakeups = r['wakeups']
         probe.set_or_raise(names.TELEOP_NODE, 'motion', 'forward')
         probe.wait_sim(2.0)
         rss = sum(rss_bytes(p) for p in pids.values()) / 1e6

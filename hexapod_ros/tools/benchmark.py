@@ -48,7 +48,7 @@ import platform
 import statistics
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -190,14 +190,33 @@ def rss_bytes(pid: int) -> int:
     return 0
 
 
-def cpu_percent(pids: dict[str, int], wait: Callable[[float], None], window: float) -> dict:
-    """CPU of each process over ``window`` wall seconds [% of one core]; ``wait(seconds)``
+def main_thread_wakeups(pid: int) -> int:
+    """Voluntary context switches of the main thread of ``pid`` so far (``/proc``): how often
+    it slept and was woken (a node's executor runs its callbacks in that thread)."""
+    with open(f'/proc/{pid}/status') as f:
+        for line in f:
+            if line.startswith('voluntary_ctxt_switches:'):
+                return int(line.split()[1])
+    raise RuntimeError(f'no voluntary_ctxt_switches in /proc/{pid}/status')
+
+
+def rates(pids: Mapping[str, int], counters: Mapping[str, Callable[[int], float]],
+          wait: Callable[[float], None], window: float) -> dict[str, dict[str, float]]:
+    """How fast each counter (``counter(pid)``, e.g. :func:`cpu_seconds`) of each process grows
+    over ``window`` wall seconds [per s]: ``{counter: {process: rate}}``; ``wait(seconds)``
     passes the time (spinning a probe, say)."""
-    before = {n: cpu_seconds(p) for n, p in pids.items()}
+    before = {c: {n: read(p) for n, p in pids.items()} for c, read in counters.items()}
     t0 = time.monotonic()
     wait(window)
     elapsed = time.monotonic() - t0
-    return {n: 100.0 * (cpu_seconds(p) - before[n]) / elapsed for n, p in pids.items()}
+    return {c: {n: (read(p) - before[c][n]) / elapsed for n, p in pids.items()}
+            for c, read in counters.items()}
+
+
+def cpu_percent(pids: dict[str, int], wait: Callable[[float], None], window: float) -> dict:
+    """CPU of each process over ``window`` wall seconds [% of one core] (:func:`rates`)."""
+    cpu = rates(pids, {'cpu': cpu_seconds}, wait, window)['cpu']
+    return {n: 100.0 * r for n, r in cpu.items()}
 
 
 # --------------------------------------------------------------------------- ROS side
