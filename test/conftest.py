@@ -6,7 +6,8 @@ fixture and the checks the integration tests share.
   ``topics``, ``warmup``, ``params_files``, ``overrides``, ``probe_name``, ...).
 - ``hm``, ``stand_pose``: the MuJoCo model of the package's URDF and the standing pose's 18
   joint angles, one per test module.
-- :func:`assert_upright`, :func:`assert_alive`, :func:`set_ok`: import them
+- :func:`assert_upright`, :func:`assert_alive`, :func:`set_ok`,
+  :func:`assert_a_command_per_tick`: import them
   (``from conftest import assert_upright``); each fails with a message that says what was
   expected.
 
@@ -66,6 +67,27 @@ def assert_upright(samples, what: str) -> None:
 
     reason = fall_reason(samples)
     assert reason is None, f'{what}: expected no fall, but the {reason}'
+
+
+#: Commands a recording window of the 18 command topics may miss at its two ends, in ticks: the
+#: probe's /clock and the commands reach it through the pipeline's lag.
+EDGE_TICKS = 3
+
+
+def assert_a_command_per_tick(counts, sim_span: float, what: str) -> float:
+    """Every command topic carried one command per tick (``/mujoco_sim clock_rate``, default
+    100 Hz) over ``sim_span`` [s] of sim time, at most :data:`EDGE_TICKS` short; ``counts``: the
+    commands each topic delivered. Returns the ticks in the span."""
+    from hexapod_ros.nodes import sim_node
+    from hexapod_ros.nodes.params import defaults
+
+    ticks = sim_span * float(defaults(sim_node.SPECS)['clock_rate'])
+    slowest = min(counts)
+    assert slowest >= ticks - EDGE_TICKS, (
+        f'{what}: every command topic should carry one command per tick, {ticks:.0f} ticks in '
+        f'{sim_span:.2f} s of sim time; the slowest topic carried {slowest} (at most '
+        f'{EDGE_TICKS} short at the window edges)')
+    return ticks
 
 
 def assert_alive(stack, what: str = '') -> None:

@@ -218,7 +218,8 @@ def test_moving_on_wall_time_streams_from_a_timer(teleop) -> None:
         f'on wall time no /clock reader, got {clock_readers(node)}')
     teleop.twists.clear()
     teleop.clock(0, spin=1.0)
-    assert 7 <= len(teleop.twists) <= 12, (
-        f'10 Hz of wall time: about 10 twists in 1 s, got {len(teleop.twists)}')
+    assert 9 <= len(teleop.twists) <= 11, (
+        f'10 Hz of wall time: 10 +- 1 twists in 1 s (the window edges), got '
+        f'{len(teleop.twists)}')
     teleop.set('use_sim_time', True)
     assert clock_readers(node) == ['/clock'], 'back on sim time: the stream is /clock again'

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import assert_alive, assert_upright
+from conftest import EDGE_TICKS, assert_a_command_per_tick, assert_alive, assert_upright
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, Twist
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
@@ -440,24 +440,21 @@ def test_good_command_stream_resumes(rig):
     recorded = r.record_commands(2.0)
     # Per second of sim time: the stack runs as fast as it can, so per wall second the rate
     # is the machine's (41.5 Hz once in a parallel test run). In lockstep every tick (10 ms)
-    # gets its 18 commands: 100 per sim second, less one at each end of the window.
+    # gets its 18 commands (conftest.assert_a_command_per_tick).
     span = r.recorded_sim
     assert span > 0.2, f'the sim should have run during the 2 s recording, ran {span:.3f} s'
-    rates = [len(v) / span for v in recorded]
-    assert min(rates) >= 90.0, (
-        f'every command topic should carry >= 90 commands per sim second again (one per '
-        f'10 ms tick), slowest {min(rates):.1f} over {span:.2f} s of sim time'
-    )
+    ticks = assert_a_command_per_tick([len(v) for v in recorded], span,
+                                      'the good stream resumed')
     values = np.concatenate([np.asarray(v) for v in recorded])
     assert np.all(np.isfinite(values)), 'the command stream must be finite'
     assert np.all((values >= LOWER.min()) & (values <= UPPER.max())), (
         'the command stream must lie within the joint ranges'
     )
     received = r.diag.wait_next(r.probe)['commands_received'] - received0
-    least = int(18 * 90 * span)  # the diagnostics before and after enclose the recording
+    least = int(18 * (ticks - EDGE_TICKS))  # the diagnostics before and after enclose it
     assert received >= least, (
-        f'the sim should take >= {least} good commands (18 x 90 per sim second over '
-        f'{span:.2f} s), took {received}')
+        f'the sim should take >= {least} good commands (18 per tick over {span:.2f} s of sim '
+        f'time), took {received}')
     t1 = r.probe.wait_sim(2.0)
     check_up(r, t0, 'with the good command stream')
     z = np.array([x.xyz[2] for x in r.probe.odom_since(t1 - 1.0)])

@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import assert_alive, assert_upright, set_ok
+from conftest import assert_a_command_per_tick, assert_alive, assert_upright, set_ok
 
 from hexapod_ros import names
 from hexapod_ros.nodes import gait_node
@@ -72,11 +72,7 @@ def test_topic_rates(stack):
     factor = sim_span / wall_span
     assert 0.05 < factor <= 1.05, (
         f'at real_time_factor 1 the sim should run at most at real time, ran {factor:.2f}x')
-    counts = [len(st.wall) for st in probe.commands]
-    per_sim_s = min(counts) / sim_span
-    assert per_sim_s >= 90.0, (
-        f'every command topic should carry >= 90 commands per sim second (one per 10 ms '
-        f'tick), slowest {per_sim_s:.1f} over {sim_span:.2f} s of sim time')
+    assert_a_command_per_tick([len(st.wall) for st in probe.commands], sim_span, 'at real time')
     values = np.concatenate([np.asarray(st.values) for st in probe.commands])
     assert values.size and np.all(np.isfinite(values)), 'command values must all be finite'
     # /joint_states against sim time: one message per 1/300 s of physics.
