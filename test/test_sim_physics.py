@@ -13,7 +13,7 @@ from hexapod_ros import names
 from hexapod_ros.core.kinematics import DEFAULT_BODY_HEIGHT
 from hexapod_ros.core.pid import PAPER_GAINS, PIDGains
 from hexapod_ros.sim.model import HexapodModel, build_model
-from hexapod_ros.sim.simulation import Simulation
+from hexapod_ros.sim.simulation import FRICTIONLESS, Simulation
 from hexapod_ros.tools.criteria import tilt_deg
 
 pytestmark = pytest.mark.sim
@@ -366,8 +366,6 @@ def test_a_floor_without_friction_still_carries_the_standing_robot(stand_pose, m
 
 
 def test_contacts_are_frictionless_below_the_threshold_and_as_built_above() -> None:
-    from hexapod_ros.sim.simulation import FRICTIONLESS
-
     hm = build_model(friction=0.0)
     ids = hm.contact_geom_ids
     sim = Simulation(hm)
