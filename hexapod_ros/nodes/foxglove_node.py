@@ -93,8 +93,6 @@ class FoxgloveNode(Node):
         self._ticks = 0
         self._last_resend = -np.inf
 
-        self.server = foxglove.start_server(
-            name='hexapod_ros', host=str(self._values['host']), port=int(self._values['port']))
         self._ch_frames = FrameTransformsChannel(self._channel(names.FOXGLOVE_FRAMES_CHANNEL))
         self._ch_robot = SceneUpdateChannel(self._channel(names.FOXGLOVE_ROBOT_SCENE_CHANNEL))
         self._ch_contacts = SceneUpdateChannel(self._channel(names.FOXGLOVE_CONTACTS_CHANNEL))
@@ -105,6 +103,11 @@ class FoxgloveNode(Node):
             self._channel(names.ROBOT_DESCRIPTION_TOPIC), message_encoding='cdr',
             schema=foxglove.Schema(name='std_msgs/msg/String', encoding='ros2msg',
                                    data=message_definition('std_msgs/msg/String').encode()))
+        # The server after every channel: a viewer that connects while the channels were still
+        # being made got the last one advertised before the server knew it, and its subscription
+        # was refused ("attempted to subscribe to unknown channel": no URDF in a CI run).
+        self.server = foxglove.start_server(
+            name='hexapod_ros', host=str(self._values['host']), port=int(self._values['port']))
 
         self.create_subscription(JointState, names.JOINT_STATES_TOPIC, self._on_js, STREAM)
         self.create_subscription(Odometry, names.ODOM_TOPIC, self._on_odom, STREAM)
