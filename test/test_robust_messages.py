@@ -1,12 +1,13 @@
 """Bad messages on the 18 command topics and on the internal topics, against a running stack.
 
 Not-finite, huge and out-of-range joint commands, bursts of them, and malformed internal
-messages (foot targets, joint targets, body pose, twist, gait pattern) must be dropped and
-counted: the sim's ``dropped_commands`` in ``/diagnostics`` grows by exactly the number sent
-(for bursts, by no more than were sent), the other nodes log a throttled ``dropped ...`` warning
-with their running count. The robot stays up with finite state, and the good command stream
-goes on. In lockstep the sim takes each tick's 18 commands before it steps, so the good stream
-never pushes a bad command out of the sim's depth-10 queue, even on a busy machine.
+messages (foot targets, joint targets, body pose, twist, gait pattern, and the sensor streams
+the gait and the IK poll: foot contacts, IMU, ground estimates) must be dropped and counted: the
+sim's ``dropped_commands`` in ``/diagnostics`` grows by exactly the number sent (for bursts, by
+no more than were sent), the other nodes log a throttled ``dropped ...`` warning with their
+running count. The robot stays up with finite state, and the good command stream goes on. In
+lockstep the sim takes each tick's 18 commands before it steps, so the good stream never pushes
+a bad command out of the sim's depth-10 queue, even on a busy machine.
 """
 
 from __future__ import annotations
@@ -19,8 +20,8 @@ import numpy as np
 import pytest
 from conftest import EDGE_TICKS, assert_a_command_per_tick, assert_alive, assert_upright
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, Twist
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, String
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64, Float64MultiArray, String
 
 from hexapod_ros import names
 from hexapod_ros.core.robot_model import default_geometry
@@ -60,6 +61,11 @@ class Rig:
             'pose': probe.create_publisher(PoseStamped, names.BODY_POSE_TOPIC, LATCHED),
             'pattern': probe.create_publisher(String, names.GAIT_PATTERN_TOPIC, LATCHED),
             'cmd_vel': probe.create_publisher(Twist, names.CMD_VEL_TOPIC, STREAM),
+            # polled by the gait (contacts, IMU) and the IK (IMU, ground): PolledReaders
+            'contacts': probe.create_publisher(
+                Float64MultiArray, names.FOOT_CONTACTS_TOPIC, STREAM),
+            'imu': probe.create_publisher(Imu, names.IMU_TOPIC, STREAM),
+            'ground': probe.create_publisher(Float64MultiArray, names.GROUND_TOPIC, STREAM),
         }
         self.sent = {names.IK_NODE: 0, names.JOINT_PUBLISHER_NODE: 0, names.GAIT_NODE: 0}
         self.dropped = 0  # the sim's dropped_commands as last read
@@ -288,6 +294,12 @@ def _pose(xyz=(0.0, 0.0, 0.12), quat=(0.0, 0.0, 0.0, 1.0)) -> PoseStamped:
     return msg
 
 
+def _imu_nan() -> Imu:
+    msg = Imu()
+    msg.orientation.x = math.nan
+    return msg
+
+
 def _twist(vx: float) -> Twist:
     msg = Twist()
     msg.linear.x = vx
@@ -390,7 +402,37 @@ INTERNAL = [
         names.JOINT_PUBLISHER_NODE,
         'dropped joint targets outside the joint ranges',
     ),
+    (
+        'contacts_5',
+        'contacts',
+        lambda: Float64MultiArray(data=[1.0] * 5),
+        names.GAIT_NODE,
+        'dropped a sensor message: foot forces must be 6 finite numbers',
+    ),
+    (
+        'ground_5',
+        'ground',
+        lambda: Float64MultiArray(data=[0.0] * 5),
+        names.IK_NODE,
+        'dropped ground estimates with 5 values or a non-finite one',
+    ),
+    (
+        'imu_nan',
+        'imu',
+        _imu_nan,
+        names.IK_NODE,
+        'dropped an IMU orientation that is not finite or is zero',
+    ),
+    (
+        'imu_nan_gait',
+        'imu',
+        _imu_nan,
+        names.GAIT_NODE,
+        'dropped a sensor message: orientation must be four finite numbers',
+    ),
 ]
+#: Cases whose message another node drops too (it counts it): case -> those nodes.
+ALSO_DROPPED = {'imu_nan': (names.GAIT_NODE,), 'imu_nan_gait': (names.IK_NODE,)}
 COUNT = re.compile(r'\((\d+) (?:bad messages )?so far\)')
 
 
@@ -404,9 +446,16 @@ def test_bad_internal_message_is_dropped_logged_and_counted(rig, case, key, make
     if wait > 0:
         r.probe.spin_for(wait)
     t0 = r.probe.wait_sim(0.0)
+    for other in ALSO_DROPPED.get(case, ()):  # its log line too must carry the exact count
+        wait = r.last_log[other] + THROTTLE + 0.2 - time.monotonic()
+        if wait > 0:
+            r.probe.spin_for(wait)
     lines_before = r.stack.log(node).count(text)
     r.pubs[key].publish(make())
     r.sent[node] += 1
+    for other in ALSO_DROPPED.get(case, ()):
+        r.sent[other] += 1
+        r.last_log[other] = time.monotonic()
     r.probe.wait_for(
         lambda: r.stack.log(node).count(text) > lines_before, 10.0, f'/{node} to log {text!r}'
     )

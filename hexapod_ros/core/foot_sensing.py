@@ -1,8 +1,8 @@
 """What the gait's contact-driven touchdown is given: foot contacts and where the soles really
 are, from the latest sensor data, or nothing when that data is missing or stale.
 
-The gait node keeps the latest of three streams, each with the time it arrived (the node's
-clock, sim time when ``use_sim_time`` is set):
+The gait node keeps the latest of three streams, each with the time it was taken (at the gait's
+tick, at most a tick after it arrived; the node's clock, sim time when ``use_sim_time`` is set):
 
 - ``/hexapod/foot_contacts``: the ground's normal force on each foot [N] (``forces``);
 - ``/joint_states``: the 18 measured joint angles [rad] (``joints``);

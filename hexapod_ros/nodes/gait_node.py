@@ -25,8 +25,9 @@ contacts and where the soles really are (:mod:`hexapod_ros.core.foot_sensing`); 
 first contact, a foot without contact reaches down (up to ``max_reach_down`` at
 ``reach_speed``), and each leg's ground estimate is published with every tick on
 ``/hexapod/gait/ground`` (std_msgs/Float64MultiArray, z in O [m], leg k at k) for the IK's body
-height. The sensors are only stored as they come: a tick never waits for them. Without contact
-data for 0.1 s the gait follows the plan's own timing.
+height. The sensors are polled (:class:`~hexapod_ros.nodes.polled.PolledReaders`): each tick
+takes the newest sample of each, so they never wake the node and a tick never waits for them.
+Without contact data for 0.1 s the gait follows the plan's own timing.
 """
 
 from __future__ import annotations
@@ -162,6 +163,10 @@ class GaitNode(Node):
             self.get_logger().info(f'gait pattern -> {msg.data} (switching at a safe phase)')
         # Always pass it on: asking for the active pattern cancels a pending switch.
         self._engine.request_pattern(msg.data)
+
+    def destroy_node(self) -> None:
+        self._sensors.destroy()
+        super().destroy_node()
 
     def _on_clock(self, msg: ClockMsg) -> None:
         self._time.set(msg.clock)

@@ -97,6 +97,10 @@ class IKNode(Node):
         self._guard = ParameterGuard(self, SPECS, self._apply,
                                      lambda proposed, _changing: self._level.cross_check(proposed))
 
+    def destroy_node(self) -> None:
+        self._level.destroy()
+        super().destroy_node()
+
     @property
     def body_pose(self) -> np.ndarray | None:
         """The blended body pose (x, y, z [m], roll, pitch, yaw [rad]) last used."""
@@ -159,6 +163,7 @@ class IKNode(Node):
             stamp,
             float(self._values['posture_rate_linear']),
             np.radians(float(self._values['posture_rate_angular'])))
+        self._level.take()
         pose = self._level.pose(msg.header.stamp, pose, feet)
         result = self._kin.solve(feet, pose[:3], pose[3:])
         if not result.all_ok:

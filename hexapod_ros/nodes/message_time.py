@@ -18,17 +18,17 @@ source before the first ``/clock``); on wall time it is the wall time, as always
 
 :class:`PolledClock` is for a node that needs the sim time now and then but has nothing to do
 at every tick (the idle teleop stamping a body pose): its ``/clock`` reader belongs to a hidden
-helper node that no executor spins, so a tick wakes only Fast DDS's receive thread, not the
-node's Python (measured with 100 Hz ``/clock`` and rclpy 7.1.6: 0.6 - 0.8 % of a core for the
-unspun reader against 2.1 - 2.8 % for one the ``EventsExecutor`` spins); :meth:`PolledClock.now`
-takes the newest sample (the reader keeps one) and sets the node's clock from it.
+helper node that no executor spins (:class:`~hexapod_ros.nodes.polled.PolledReaders`), so a
+tick wakes only Fast DDS's receive thread, not the node's Python (measured with 100 Hz
+``/clock`` and rclpy 7.1.6: 0.6 - 0.8 % of a core for the unspun reader against 2.1 - 2.8 % for
+one the ``EventsExecutor`` spins); :meth:`PolledClock.now` takes the newest sample (the reader
+keeps one) and sets the node's clock from it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 
-import rclpy
 from builtin_interfaces.msg import Time as TimeMsg
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -38,6 +38,7 @@ from rclpy.time_source import USE_SIM_TIME_NAME, TimeSource
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from hexapod_ros import names
+from hexapod_ros.nodes.polled import PolledReaders
 
 
 def time_source_subscriptions(node: Node) -> list[Subscription]:
@@ -76,31 +77,25 @@ class PolledClock:
     """Sim time on demand for ``node``, from a ``/clock`` reader no executor spins (module
     docstring). Use it with the node's :class:`MessageTime` (rclpy's own reader destroyed).
 
-    :param node: the node whose clock :meth:`now` sets; the helper node, named ``_`` + its
-        name (hidden from ``ros2 node list``), is made in its context and namespace, so the
-        context's remappings (a namespaced ``/clock``) apply to it too.
+    :param node: the node whose clock :meth:`now` sets; the reader's helper node is
+        ``_<name>_clock`` (:class:`~hexapod_ros.nodes.polled.PolledReaders`).
     :param time: the node's :class:`MessageTime`.
     """
 
     def __init__(self, node: Node, time: MessageTime) -> None:
         self._time = time
         self._clock = node.get_clock()
-        self._reader_node = rclpy.create_node(
-            f'_{node.get_name()}_clock', namespace=node.get_namespace(), context=node.context,
-            start_parameter_services=False, enable_rosout=False)
-        self._reader = self._reader_node.create_subscription(
-            ClockMsg, names.CLOCK_TOPIC, lambda _msg: None, 1)
+        self._readers = PolledReaders(node, 'clock')
+        self._readers.add('clock', ClockMsg, names.CLOCK_TOPIC)
 
     def now(self) -> Time:
         """The node's time after taking the newest ``/clock`` sample, if one came since the last
         call (else the time it had); on wall time the wall time."""
-        newest = None
-        while (taken := self._reader.handle.take_message(ClockMsg, False)) is not None:
-            newest = taken[0]
+        newest = self._readers.newest('clock')
         if newest is not None and self._clock.ros_time_is_active:
             self._time.set(newest.clock)
         return self._clock.now()
 
     def destroy(self) -> None:
         """Destroy the reader and its helper node."""
-        self._reader_node.destroy_node()
+        self._readers.destroy()

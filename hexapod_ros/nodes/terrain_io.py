@@ -11,17 +11,18 @@ publishers, turn messages into arrays and back, and count and log what is malfor
   (``hexapod/joint_states_tick``, the sim's ``/joint_states`` once per ``/clock`` tick: 100
   messages a second instead of 300) and ``/hexapod/imu`` for the touchdown, and the ground
   estimates out on ``/hexapod/gait/ground`` (std_msgs/Float64MultiArray, z in O [m], leg k at
-  k). Receiving only keeps the latest
-  message; it is parsed once per tick: the gait still steps and publishes once per tick, and
-  never waits for a sensor.
+  k). The sensor readers are polled (:class:`~hexapod_ros.nodes.polled.PolledReaders`): the
+  samples since the last tick are taken and parsed at each tick (the newest good one of each
+  stream stands, every malformed one is counted), so they do not wake the node; the
+  gait still steps and publishes once per tick, and never waits for a sensor.
 - :class:`LevelInputs` (IK node): the latest ``/hexapod/imu`` orientation and the gait's ground
-  estimates, and the :class:`~hexapod_ros.core.body_level.BodyLeveler` that turns the commanded
-  body pose into the levelled one at the stamp of each foot-target message.
+  estimates, polled at each foot-target message, and the
+  :class:`~hexapod_ros.core.body_level.BodyLeveler` that turns the commanded body pose into the
+  levelled one at the stamp of each foot-target message.
 """
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable, Mapping
 
 import numpy as np
@@ -38,6 +39,7 @@ from hexapod_ros.core.gait import GaitEngine
 from hexapod_ros.core.gait import params as gait_params
 from hexapod_ros.core.kinematics import Kinematics
 from hexapod_ros.nodes.params import ParamSpec, Value, closed, keyword_defaults
+from hexapod_ros.nodes.polled import PolledReaders
 from hexapod_ros.nodes.qos import STREAM
 from hexapod_ros.sim import terrain
 
@@ -124,31 +126,35 @@ class GaitSensors:
         self._ground = Float64MultiArray()
         self._ground.layout.dim = [
             MultiArrayDimension(label='leg', size=names.NUM_LEGS, stride=names.NUM_LEGS)]
-        # Receiving only keeps the latest message, still serialized (raw), and its arrival time
-        # (the node's clock, sim time on use_sim_time); it is deserialized and read once per
-        # tick. Parsing 300 joint states a second in the callbacks queued the gait's /clock
-        # behind them and slowed the lockstep chain to 0.07 of real time (hexapod_demo --quick
-        # at real_time_factor 0.6); deserializing each cost the gait ~8 % of a core.
-        self._latest: dict[str, tuple[float, bytes]] = {}
+        # The three streams are read once per tick, what came since the last, still serialized
+        # (raw) until then: the readers are polled (PolledReaders), so their messages do not
+        # wake the node (they come just before the /clock that drives the tick). Parsing 300
+        # joint states a second in callbacks once queued the gait's /clock behind them and
+        # slowed the lockstep chain to 0.07 of real time (hexapod_demo --quick at
+        # real_time_factor 0.6); deserializing each cost the gait ~8 % of a core.
         self._kinds = {'forces': Float64MultiArray, 'joints': JointState, 'attitude': Imu}
+        self._readers = PolledReaders(node, 'sensors')
         for what, topic in (('forces', names.FOOT_CONTACTS_TOPIC),
                             ('joints', names.TICK_JOINT_STATES_TOPIC),
                             ('attitude', names.IMU_TOPIC)):
-            node.create_subscription(self._kinds[what], topic,
-                                     functools.partial(self._keep, what), STREAM, raw=True)
-
-    def _keep(self, what: str, data: bytes) -> None:
-        self._latest[what] = (self._node.get_clock().now().nanoseconds * 1e-9, data)
+            self._readers.add(what, self._kinds[what], topic, raw=True, depth=STREAM)
 
     def _take(self) -> None:
-        """Pass the messages kept since the last tick to the sensing (malformed ones dropped)."""
-        latest, self._latest = self._latest, {}
-        for what, (t, data) in latest.items():
-            try:
-                m = deserialize_message(data, self._kinds[what])
-                getattr(self.sensing, what)(t, *_fields(what, m))
-            except ValueError as exc:
-                self._drop(f'a sensor message: {exc}')
+        """Pass the samples that came since the last tick to the sensing, in order, stamped
+        with the node's time now: the newest good one of each stream stands, and every
+        malformed one is counted and dropped."""
+        t = self._node.get_clock().now().nanoseconds * 1e-9
+        for what, kind in self._kinds.items():
+            for data in self._readers.take(what):
+                try:
+                    m = deserialize_message(data, kind)
+                    getattr(self.sensing, what)(t, *_fields(what, m))
+                except ValueError as exc:
+                    self._drop(f'a sensor message: {exc}')
+
+    def destroy(self) -> None:
+        """Destroy the sensor readers (their helper node)."""
+        self._readers.destroy()
 
     def read(self, t: float, threshold: float) -> tuple[np.ndarray | None, np.ndarray | None]:
         """The contacts and measured soles for a gait step at ``t`` [s] from the latest sensor
@@ -180,13 +186,31 @@ class LevelInputs:
         self._quat: np.ndarray | None = None
         self._ground = np.zeros(names.NUM_LEGS)
         self._last_stamp: float | None = None
-        node.create_subscription(Imu, names.IMU_TOPIC, self._on_imu, STREAM)
-        node.create_subscription(Float64MultiArray, names.GROUND_TOPIC, self._on_ground, STREAM)
+        # Polled at each foot-target message (PolledReaders): both come just before it (the
+        # IMU with the sim's state, the ground from the gait right before its feet), so they
+        # need not wake the node.
+        self._readers = PolledReaders(node, 'level')
+        self._readers.add('imu', Imu, names.IMU_TOPIC, depth=STREAM)
+        self._readers.add('ground', Float64MultiArray, names.GROUND_TOPIC, depth=STREAM)
 
     @property
     def ground(self) -> np.ndarray:
-        """``(6,)`` the latest ground estimates of the gait in O [m] (0 before the first)."""
+        """``(6,)`` the latest ground estimates of the gait in O [m] (0 before the first), as of
+        the last :meth:`take`."""
         return self._ground.copy()
+
+    def take(self) -> None:
+        """Take the IMU orientations and ground estimates that came since the last call, in
+        order (call it once per foot-target message, before :meth:`pose`): the newest good one
+        of each stands, every malformed one is counted and dropped."""
+        for imu in self._readers.take('imu'):
+            self._on_imu(imu)
+        for ground in self._readers.take('ground'):
+            self._on_ground(ground)
+
+    def destroy(self) -> None:
+        """Destroy the readers (their helper node)."""
+        self._readers.destroy()
 
     @staticmethod
     def params_of(values: Mapping[str, Value]) -> LevelParams:
