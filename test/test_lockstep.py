@@ -108,6 +108,26 @@ def test_the_gate_needs_every_topic_and_a_companion_for_the_tick() -> None:
     assert not gate.ready(20), 'taken'
 
 
+def test_the_gate_says_when_a_companion_waits_for_its_values() -> None:
+    """The sim node polls its command readers again while a companion waits for values that
+    came after it (DDS orders within a topic, not across): the gate must say so, and only
+    then."""
+    gate = CommandGate(2)
+    assert not gate.awaiting_values, 'nothing came'
+    gate.delivered(0, 0.1)
+    assert not gate.awaiting_values, 'a value without a companion: nothing waits for it'
+    gate.companion(10)
+    assert gate.awaiting_values, 'the companion for 10 waits for topic 1'
+    gate.delivered(1, 0.2)
+    assert gate.ready(10) and not gate.awaiting_values, 'complete: nothing waits'
+    gate.delivered(0, 0.3)
+    assert not gate.awaiting_values, 'no companion newer than the last set'
+    gate.companion(20)
+    assert gate.awaiting_values, 'the companion for 20 waits for topic 1'
+    gate.clear()
+    assert not gate.awaiting_values, 'cleared: the next set needs a newer companion'
+
+
 def test_a_set_needs_a_newer_companion_and_sets_are_taken_in_order() -> None:
     gate = CommandGate(2, values=[1.0, 2.0])
     for stamp, v in ((10, 0.5), (20, 0.7)):

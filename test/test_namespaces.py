@@ -147,7 +147,11 @@ def test_each_command_stream_joins_one_stack(stacks, ns) -> None:
         subs = {(i.node_name, i.node_namespace)
                 for i in probe.get_subscriptions_info_by_topic(full)}
         assert pubs == {(names.JOINT_PUBLISHER_NODE, ns)}, f'{full} publishers: {pubs}'
-        assert (names.SIM_NODE, ns) in subs, f'{full}: the sim of {ns} should subscribe: {subs}'
+        # The 18 command readers are the sim's polled ones, on its hidden helper node
+        # (hexapod_ros.nodes.polled.PolledReaders); the companion is the sim's own.
+        sim = (names.SIM_NODE if topic == names.COMMAND_SYNC_TOPIC
+               else f'_{names.SIM_NODE}_commands')
+        assert (sim, ns) in subs, f'{full}: /{sim} of {ns} should subscribe: {subs}'
         foreign = {s for s in subs if s[1] != ns}
         assert not foreign, f'{full} has subscribers of another namespace: {foreign}'
     clock_subs = {(i.node_name, i.node_namespace)

@@ -24,6 +24,7 @@ namespaced stack) apply to its topics too.
 
 from __future__ import annotations
 
+from collections.abc import Hashable
 from typing import Any
 
 import rclpy
@@ -41,14 +42,14 @@ class PolledReaders:
         self._helper = rclpy.create_node(
             f'_{node.get_name()}_{suffix}', namespace=node.get_namespace(),
             context=node.context, start_parameter_services=False, enable_rosout=False)
-        self._readers: dict[str, tuple[Any, type, bool]] = {}
+        self._readers: dict[Hashable, tuple[Any, type, bool]] = {}
 
     @property
     def node_name(self) -> str:
         """The helper node's name (hidden: it starts with ``_``)."""
         return self._helper.get_name()
 
-    def add(self, key: str, msg_type: type, topic: str, *, raw: bool = False,
+    def add(self, key: Hashable, msg_type: type, topic: str, *, raw: bool = False,
             depth: int = 1) -> None:
         """A reader of ``topic`` (``msg_type``) keeping the last ``depth`` samples, taken with
         :meth:`take` or :meth:`newest` by ``key``; ``raw``: keep them serialized (bytes) until
@@ -56,7 +57,7 @@ class PolledReaders:
         sub = self._helper.create_subscription(msg_type, topic, _never_called, depth, raw=raw)
         self._readers[key] = (sub, msg_type, raw)
 
-    def take(self, key: str) -> list[Any]:
+    def take(self, key: Hashable) -> list[Any]:
         """Every sample of ``key``'s topic still kept that came since the last call, oldest
         first (messages, or serialized bytes for a ``raw`` reader)."""
         sub, msg_type, raw = self._readers[key]
@@ -65,7 +66,7 @@ class PolledReaders:
             out.append(taken[0])
         return out
 
-    def newest(self, key: str) -> Any | None:
+    def newest(self, key: Hashable) -> Any | None:
         """The newest sample of ``key``'s topic that came since the last call, or ``None``."""
         samples = self.take(key)
         return samples[-1] if samples else None

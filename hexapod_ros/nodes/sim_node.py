@@ -1,7 +1,10 @@
 """``mujoco_sim``: MuJoCo physics in Gazebo's place, with PID effort control at 300 Hz.
 
 Subscribes the 18 ``/hexapod/joint{k}_{j}_position_controller/command`` topics
-(std_msgs/Float64 [rad]). Every control period (``control_rate``, the paper's 300 Hz) the
+(std_msgs/Float64 [rad]; their readers belong to the hidden helper node ``_mujoco_sim_commands``
+and are polled, :class:`~hexapod_ros.nodes.polled.PolledReaders`: at each companion stamp, and
+before the steps while free-running, so a value costs no callback and wakes nobody). Every
+control period (``control_rate``, the paper's 300 Hz) the
 :class:`~hexapod_ros.sim.simulation.Simulation` computes one PID effort per joint (paper gains
 kp 50, ki 0.01, kd 1), clamped to the URDF effort limit, and holds it over the physics
 substeps. Published, stamped with physics time (:mod:`hexapod_ros.nodes.sim_messages`):
@@ -60,6 +63,7 @@ from hexapod_ros.core.joint_limits import COMMAND_SLACK
 from hexapod_ros.core.pid import PAPER_GAINS
 from hexapod_ros.core.robot_model import expand_xacro
 from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare
+from hexapod_ros.nodes.polled import PolledReaders
 from hexapod_ros.nodes.qos import STREAM
 from hexapod_ros.nodes.runner import run
 from hexapod_ros.nodes.sim_messages import StatePublishers
@@ -113,6 +117,9 @@ SPECS = (
               'ticks', 0, lockstep.MAX_COMMAND_DELAY),
 )
 ACTUATOR_PARAMS = ('armature', 'joint_damping', 'joint_friction')
+#: How often the loop looks again for the values of a set whose companion came first [s]
+#: (:attr:`~hexapod_ros.sim.lockstep.CommandGate.awaiting_values`; polled readers wake nobody).
+COMMAND_POLL = 0.0005
 
 
 class SimNode(Node):
@@ -144,9 +151,13 @@ class SimNode(Node):
         self.bad_messages = self.commands_received = 0
         self._out = StatePublishers(self, urdf, clock_every,
                                     max(1, round(rate / float(v['odom_rate']))))
+        # The 18 command readers are polled (PolledReaders), not spun: at each companion (which
+        # the joint publisher sends after the 18 values of a tick), and before the steps while
+        # the loop is not synced (free-running: a value acts from the next step, companion or
+        # not). A spun reader cost the sim a callback, and often a wake-up, per value.
+        self._commands = PolledReaders(self, 'commands')
         for i, topic in enumerate(names.COMMAND_TOPICS):
-            self.create_subscription(
-                Float64, topic, lambda msg, i=i: self._on_command(i, msg), STREAM)
+            self._commands.add(i, Float64, topic, depth=STREAM)
         self.create_subscription(Header, names.COMMAND_SYNC_TOPIC, self._on_companion, STREAM)
         self._guard = ParameterGuard(self, SPECS, self._apply, self._cross_check)
         self._viewer = None
@@ -195,7 +206,14 @@ class SimNode(Node):
         self._loop.command(i, msg.data)
         self.commands_received += 1
 
+    def _take_commands(self) -> None:
+        """Every command value that came since the last call, topic by topic, in order."""
+        for i in range(names.NUM_JOINTS):
+            for msg in self._commands.take(i):
+                self._on_command(i, msg)
+
     def _on_companion(self, msg: Header) -> None:
+        self._take_commands()  # the values of its tick came before it
         t_ns = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
         if not self._loop.companion(t_ns):
             self._drop(f'a {names.COMMAND_SYNC_TOPIC} stamp {t_ns * 1e-9:.3f} s, later than '
@@ -209,8 +227,14 @@ class SimNode(Node):
     def advance(self) -> float:
         """Run the control steps that are due (:meth:`SimLoop.advance`); returns how long the
         executor may wait for events [s]."""
-        steps = self._loop.steps
-        wait = self._loop.advance()
+        loop = self._loop
+        if not (loop.synced or loop.starting):
+            self._take_commands()  # free-running: each value acts from the next step
+        steps = loop.steps
+        wait = loop.advance()
+        if loop.gate.awaiting_values:  # a value of the set came after its companion
+            self._take_commands()
+            wait = min(wait, COMMAND_POLL)
         if self._viewer is not None and self._loop.steps != steps and self._viewer.is_running():
             self._viewer.sync()
         return wait
@@ -239,6 +263,10 @@ class SimNode(Node):
     def close(self) -> None:
         if self._viewer is not None:
             self._viewer.close()
+
+    def destroy_node(self) -> None:
+        self._commands.destroy()
+        super().destroy_node()
 
 
 def main(args=None) -> None:

@@ -187,6 +187,13 @@ class CommandGate:
         return self._missing
 
     @property
+    def awaiting_values(self) -> bool:
+        """A companion has come that no complete set answers yet, and some command topic has
+        not delivered: its value is on the way (DDS orders within a topic, not across)."""
+        return (self._missing > 0 and self.latest is not None
+                and (self._done is None or self.latest > self._done))
+
+    @property
     def newest(self) -> int | None:
         """Stamp of the newest complete set [ns] (None: none kept)."""
         return self._sets[-1][0] if self._sets else None
