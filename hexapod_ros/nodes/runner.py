@@ -6,8 +6,8 @@ on two cores, a 300 Hz timer costs ~2 % of a core under it against ~7 % under th
 / receive against 25 % / 34 %. Timers on sim time (``use_sim_time`` and ``/clock``) fire as they
 should. ``HEXAPOD_EXECUTOR=single`` chooses the default executor instead (for comparisons).
 
-The loop is :func:`spin`: ``while context.ok(): executor.spin_once(timeout)`` (then the rest of
-the ready events), because
+The loop is :func:`spin`: ``while context.ok(): executor.spin_once(timeout)`` (then, with
+several nodes on the executor, the rest of the ready events), because
 ``EventsExecutor.spin()`` does not return when the context shuts down (after SIGINT, or
 ``rclpy.shutdown()`` from another thread, it keeps spinning at high CPU).
 
@@ -107,13 +107,19 @@ def spin(executor: Executor, nodes: Sequence[Node], context: Context,
     :param stop: checked before every wait; None: only the context ends the loop.
 
     Each round waits for the first event (``spin_once``, at most the time the driven nodes
-    allow) and then runs every other event that is ready (``spin_until_future_complete`` on a
-    future that never completes, with timeout 0: the ``EventsExecutor`` runs its queue until
-    it is empty). ``spin_once`` alone runs one event per call: a sim that is always due (free-
-    running faster than it can) would leave the 19 command messages of each tick, and the
-    parameter services behind them, waiting for ever.
+    allow). With several nodes on the executor (one process for all five) it then runs every
+    other event that is ready (``spin_until_future_complete`` on a future that never
+    completes, with timeout 0: the ``EventsExecutor`` runs its queue until it is empty):
+    ``spin_once`` alone runs one event per call, and the sim's loop, always due when it
+    free-runs faster than it can, would leave the other nodes' messages of each tick, and the
+    parameter services behind them, waiting for ever. A node alone skips that: its events
+    run one per round all the same, and the drain cost it a second wake-up for every event
+    that came alone (rclpy 7.1.6, one Float64 every 5 ms: 2.2 against 1.3 voluntary context
+    switches per message; bursts of 19: 0.19 either way), which is what the gait, the IK and
+    the joint publisher get (one message a tick each since they poll their sensor streams).
     """
     driven = [n.advance for n in nodes if isinstance(n, Driven)]
+    drain_ready = len(nodes) > 1
     never = Future()
     while context.ok() and not (stop is not None and stop()):
         timeout = STOP_POLL
@@ -125,7 +131,8 @@ def spin(executor: Executor, nodes: Sequence[Node], context: Context,
         # An event woke it (it returned early), or there was no time to wait (the sim is busy):
         # run every other ready event. After a full wait there was most likely none (what came
         # late runs in the next round).
-        if (timeout == 0.0 or time.monotonic() - start < timeout) and context.ok():
+        if drain_ready and (timeout == 0.0 or time.monotonic() - start < timeout) \
+                and context.ok():
             drain(executor, never)
 
 
