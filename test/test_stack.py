@@ -171,3 +171,18 @@ def test_all_nodes_on_graph(stack):
     s, probe = stack
     assert set(ALL_NODES) <= set(probe.get_node_names())
     assert_alive(s)
+
+
+def test_the_stack_reads_clock_only_where_it_is_used(stack):
+    """A /clock delivery costs every reader's process at every tick: the stack has the gait's
+    and the teleop's polled one (and the teleop's stream while it moves), no reader of rclpy's
+    time source (``MessageTime``) and none on a helper node that polls other topics
+    (``PolledReaders`` gives its helpers wall time)."""
+    s, probe = stack
+    readers = sorted(i.node_name for i in probe.get_subscriptions_info_by_topic('/clock')
+                     if i.node_name != probe.get_name())
+    if names.TELEOP_NODE in readers:  # the teleop streaming a motion
+        readers.remove(names.TELEOP_NODE)
+    expected = sorted([names.GAIT_NODE, f'_{names.TELEOP_NODE}_clock'])
+    assert readers == expected, f'/clock readers of the stack: {readers}, expected {expected}'
+    assert_alive(s)

@@ -29,6 +29,8 @@ from typing import Any
 
 import rclpy
 from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.time_source import USE_SIM_TIME_NAME
 
 
 class PolledReaders:
@@ -39,9 +41,13 @@ class PolledReaders:
     """
 
     def __init__(self, node: Node, suffix: str) -> None:
+        # use_sim_time false whatever the command line says (a global ``-p use_sim_time:=true``
+        # reaches every node of the process): on sim time rclpy's time source would give the
+        # helper a /clock reader of its own, one more delivery per tick for nothing.
         self._helper = rclpy.create_node(
             f'_{node.get_name()}_{suffix}', namespace=node.get_namespace(),
-            context=node.context, start_parameter_services=False, enable_rosout=False)
+            context=node.context, start_parameter_services=False, enable_rosout=False,
+            parameter_overrides=[Parameter(USE_SIM_TIME_NAME, Parameter.Type.BOOL, False)])
         self._readers: dict[Hashable, tuple[Any, type, bool]] = {}
 
     @property
