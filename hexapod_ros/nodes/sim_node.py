@@ -232,9 +232,9 @@ class SimNode(Node):
             self._take_commands()  # free-running: each value acts from the next step
         steps = loop.steps
         wait = loop.advance()
-        if loop.gate.awaiting_values:  # a value of the set came after its companion
-            self._take_commands()
-            wait = min(wait, COMMAND_POLL)
+        if loop.synced and loop.gate.awaiting_values:  # a value came after its companion
+            self._take_commands()  # (starting, the next companion takes it: no hurry)
+            wait = min(wait, COMMAND_POLL) if loop.gate.awaiting_values else 0.0
         if self._viewer is not None and self._loop.steps != steps and self._viewer.is_running():
             self._viewer.sync()
         return wait
