@@ -173,6 +173,23 @@ def control_step_rate(sim, stand: np.ndarray, seconds: float) -> float:
 
 
 # --------------------------------------------------------------------------- processes
+#: Additions of :func:`python_loop_seconds` (0.04 s on this project's two-core VM, December 2026).
+PYTHON_LOOP = 1_000_000
+
+
+def python_loop_seconds(rounds: int = 5) -> float:
+    """Best of ``rounds`` timings [s] of a plain Python loop of :data:`PYTHON_LOOP` additions:
+    the host's speed for the nodes' Python at the time of the benchmark."""
+    best = math.inf
+    for _ in range(rounds):
+        start = time.perf_counter()
+        total = 0
+        for i in range(PYTHON_LOOP):
+            total += i
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
 def cpu_seconds(pid: int) -> float:
     """CPU time (user + system, all threads) the process has used so far [s]."""
     with open(f'/proc/{pid}/stat') as f:
@@ -341,6 +358,10 @@ def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
             '% of one core', how),
         Row('yardstick_receive_percent', 'CPU, messaging yardstick: receiver (EventsExecutor)',
             receive, '% of one core', ''),
+        Row('yardstick_python_ms', 'CPU speed yardstick: a pure-Python loop',
+            python_loop_seconds() * 1e3, 'ms',
+            f'{PYTHON_LOOP:,} additions, best of 5: how fast the host runs Python now (the same '
+            'commit measures more CPU on a slower host)'),
     ]
     window = 4.0 if quick else 10.0
     trials = 3 if quick else 9
@@ -425,7 +446,17 @@ def stack_rows(fig, window: float) -> list[Row]:
                "its main thread's voluntary context switches (the executor's thread)"),
            Row('standing_wakeups_gait', 'wake-ups of the standing gait',
                fig.standing_wakeups[names.GAIT_NODE], 'per s',
-               'it ticks with the sim (100 Hz) by design: lockstep needs every tick')]
+               'it ticks with the sim (100 Hz) by design: lockstep needs every tick; once a '
+               'tick, by /clock (its sensor streams are polled)'),
+           Row('standing_wakeups_ik', 'wake-ups of the standing IK',
+               fig.standing_wakeups[names.IK_NODE], 'per s',
+               'once a tick, by the foot targets (IMU and ground estimates polled)'),
+           Row('standing_wakeups_joint_publisher', 'wake-ups of the standing joint publisher',
+               fig.standing_wakeups[names.JOINT_PUBLISHER_NODE], 'per s',
+               'once a tick, by the joint targets'),
+           Row('standing_wakeups_sim', 'wake-ups of the standing sim',
+               fig.standing_wakeups[names.SIM_NODE], 'per s',
+               'its 300 steps a second and the companions (the 18 commands polled)')]
           if fig.standing_cpu else []),
         Row('stack_rtf', 'achieved real-time factor (stack, asked 1)',
             d['achieved_real_time_factor'], 'x', 'from /diagnostics'),
