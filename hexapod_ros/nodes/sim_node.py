@@ -63,7 +63,7 @@ from hexapod_ros.core.joint_limits import COMMAND_SLACK
 from hexapod_ros.core.pid import PAPER_GAINS
 from hexapod_ros.core.robot_model import expand_xacro
 from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare
-from hexapod_ros.nodes.polled import PolledReaders
+from hexapod_ros.nodes.polled import PolledReaders, float64_data
 from hexapod_ros.nodes.qos import STREAM
 from hexapod_ros.nodes.runner import run
 from hexapod_ros.nodes.sim_messages import StatePublishers
@@ -157,7 +157,7 @@ class SimNode(Node):
         # not). A spun reader cost the sim a callback, and often a wake-up, per value.
         self._commands = PolledReaders(self, 'commands')
         for i, topic in enumerate(names.COMMAND_TOPICS):
-            self._commands.add(i, Float64, topic, depth=STREAM)
+            self._commands.add(i, Float64, topic, raw=True, depth=STREAM)
         self.create_subscription(Header, names.COMMAND_SYNC_TOPIC, self._on_companion, STREAM)
         self._guard = ParameterGuard(self, SPECS, self._apply, self._cross_check)
         self._viewer = None
@@ -196,21 +196,27 @@ class SimNode(Node):
             self._loop.set_real_time_factor(float(v['real_time_factor']))
         self._loop.stall_timeout = float(v['stall_timeout'])
 
-    def _on_command(self, i: int, msg: Float64) -> None:
+    def _on_command(self, i: int, value: float) -> None:
         slack = float(self._values['command_slack'])
-        if not self.sim.limits.accepts_joint(i, msg.data, slack):
+        if not self.sim.limits.accepts_joint(i, value, slack):
             self._loop.command(i, None)  # it came: the tick does not wait for it
-            self._drop(f'command {msg.data!r} for {names.JOINT_NAMES[i]} (allowed: '
+            self._drop(f'command {value!r} for {names.JOINT_NAMES[i]} (allowed: '
                        f'{self.sim.limits.allowed(i, slack)})')
             return
-        self._loop.command(i, msg.data)
+        self._loop.command(i, value)
         self.commands_received += 1
 
     def _take_commands(self) -> None:
         """Every command value that came since the last call, topic by topic, in order."""
         for i in range(names.NUM_JOINTS):
-            for msg in self._commands.take(i):
-                self._on_command(i, msg)
+            for data in self._commands.take(i):
+                try:
+                    value = float64_data(data)
+                except ValueError as exc:
+                    self._loop.command(i, None)  # it came: the tick does not wait for it
+                    self._drop(f'a command for {names.JOINT_NAMES[i]}: {exc}')
+                    continue
+                self._on_command(i, value)
 
     def _on_companion(self, msg: Header) -> None:
         self._take_commands()  # the values of its tick came before it
