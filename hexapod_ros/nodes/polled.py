@@ -1,4 +1,4 @@
-"""Readers that no executor spins: a node takes the newest sample of a topic when it needs it.
+"""Readers that no executor spins: a node takes what came on a topic when it needs it.
 
 A subscription the executor spins costs its node a callback per message, and often a wake-up
 of its thread: the sim publishes the IMU, the foot contacts and the tick's joint states a little
@@ -16,7 +16,7 @@ Order: a sample published before the message that drives the node (on the same h
 transport) is in its reader's history by the time that message's callback runs, because one
 receive thread of the participant delivers both in the order they were written; so the driven
 node reads the same samples it read with spun subscriptions, and the lockstep runs reproduce
-the core-only reference as before (``test_reproduce``).
+the core-only reference as before (``test_lockstep_stack``).
 
 The helper is made in the node's context and namespace, so the context's remappings (a
 namespaced stack) apply to its topics too.
