@@ -67,6 +67,17 @@ SIM_NODE = 'mujoco_sim'
 #: Optional nodes (started by ``hexapod_bringup --record`` / ``--foxglove``).
 RECORDER_NODE = 'recorder'
 FOXGLOVE_NODE = 'foxglove'
+#: What the hidden helper nodes that hold a node's polled readers are called after
+#: (:class:`hexapod_ros.nodes.polled.PolledReaders`: ``_<node>_<suffix>``).
+SIM_COMMANDS_READERS = 'commands'  # the sim's 18 command topics
+GAIT_SENSOR_READERS = 'sensors'  # the gait's contacts, tick joint states, IMU
+IK_LEVEL_READERS = 'level'  # the IK's IMU and ground estimates
+TELEOP_CLOCK_READER = 'clock'  # the idle teleop's /clock
+
+
+def helper_node(node: str, suffix: str) -> str:
+    """The hidden helper node of ``node`` holding its polled readers named by ``suffix``."""
+    return f'_{node}_{suffix}'
 
 
 def command_topic(leg: int, segment: int) -> str:

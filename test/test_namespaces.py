@@ -150,7 +150,7 @@ def test_each_command_stream_joins_one_stack(stacks, ns) -> None:
         # The 18 command readers are the sim's polled ones, on its hidden helper node
         # (hexapod_ros.nodes.polled.PolledReaders); the companion is the sim's own.
         sim = (names.SIM_NODE if topic == names.COMMAND_SYNC_TOPIC
-               else f'_{names.SIM_NODE}_commands')
+               else names.helper_node(names.SIM_NODE, names.SIM_COMMANDS_READERS))
         assert (sim, ns) in subs, f'{full}: /{sim} of {ns} should subscribe: {subs}'
         foreign = {s for s in subs if s[1] != ns}
         assert not foreign, f'{full} has subscribers of another namespace: {foreign}'
@@ -160,7 +160,8 @@ def test_each_command_stream_joins_one_stack(stacks, ns) -> None:
         f'{ns}/{names.GAIT_NODE} should follow {ns}/clock: {clock_subs}')
     # The teleop's clock: its polled reader (a hidden helper node) while idle, its own
     # subscription too while moving (hexapod_ros.nodes.message_time.PolledClock).
-    teleop = {(names.TELEOP_NODE, ns), (f'_{names.TELEOP_NODE}_clock', ns)}
+    teleop = {(names.TELEOP_NODE, ns),
+              (names.helper_node(names.TELEOP_NODE, names.TELEOP_CLOCK_READER), ns)}
     assert teleop & clock_subs, f'{ns}/{names.TELEOP_NODE} should follow {ns}/clock: {clock_subs}'
     root_clock = {(i.node_name, i.node_namespace)
                   for i in probe.get_subscriptions_info_by_topic('/clock')}

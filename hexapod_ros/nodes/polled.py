@@ -35,12 +35,15 @@ from rclpy.serialization import deserialize_message
 from rclpy.time_source import USE_SIM_TIME_NAME
 from std_msgs.msg import Float64
 
+from hexapod_ros import names
+
 
 class PolledReaders:
     """Readers of a hidden helper node that no executor spins (see the module docstring).
 
     :param node: the node the readers serve (their context and namespace are its).
-    :param suffix: the helper node is ``_<node name>_<suffix>``.
+    :param suffix: the helper node is ``_<node name>_<suffix>``
+        (:func:`hexapod_ros.names.helper_node`; the suffixes are in :mod:`hexapod_ros.names`).
     """
 
     def __init__(self, node: Node, suffix: str) -> None:
@@ -48,7 +51,7 @@ class PolledReaders:
         # reaches every node of the process): on sim time rclpy's time source would give the
         # helper a /clock reader of its own, one more delivery per tick for nothing.
         self._helper = rclpy.create_node(
-            f'_{node.get_name()}_{suffix}', namespace=node.get_namespace(),
+            names.helper_node(node.get_name(), suffix), namespace=node.get_namespace(),
             context=node.context, start_parameter_services=False, enable_rosout=False,
             parameter_overrides=[Parameter(USE_SIM_TIME_NAME, Parameter.Type.BOOL, False)])
         self._readers: dict[Hashable, tuple[Any, type, bool]] = {}

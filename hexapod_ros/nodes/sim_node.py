@@ -155,7 +155,7 @@ class SimNode(Node):
         # the joint publisher sends after the 18 values of a tick), and before the steps while
         # the loop is not synced (free-running: a value acts from the next step, companion or
         # not). A spun reader cost the sim a callback, and often a wake-up, per value.
-        self._commands = PolledReaders(self, 'commands')
+        self._commands = PolledReaders(self, names.SIM_COMMANDS_READERS)
         for i, topic in enumerate(names.COMMAND_TOPICS):
             self._commands.add(i, Float64, topic, raw=True, depth=STREAM)
         self.create_subscription(Header, names.COMMAND_SYNC_TOPIC, self._on_companion, STREAM)

@@ -133,7 +133,7 @@ class GaitSensors:
         # slowed the lockstep chain to 0.07 of real time (hexapod_demo --quick at
         # real_time_factor 0.6); deserializing each cost the gait ~8 % of a core.
         self._kinds = {'forces': Float64MultiArray, 'joints': JointState, 'attitude': Imu}
-        self._readers = PolledReaders(node, 'sensors')
+        self._readers = PolledReaders(node, names.GAIT_SENSOR_READERS)
         for what, topic in (('forces', names.FOOT_CONTACTS_TOPIC),
                             ('joints', names.TICK_JOINT_STATES_TOPIC),
                             ('attitude', names.IMU_TOPIC)):
@@ -189,7 +189,7 @@ class LevelInputs:
         # Polled at each foot-target message (PolledReaders): both come just before it (the
         # IMU with the sim's state, the ground from the gait right before its feet), so they
         # need not wake the node.
-        self._readers = PolledReaders(node, 'level')
+        self._readers = PolledReaders(node, names.IK_LEVEL_READERS)
         self._readers.add('imu', Imu, names.IMU_TOPIC, depth=STREAM)
         self._readers.add('ground', Float64MultiArray, names.GROUND_TOPIC, depth=STREAM)
 
