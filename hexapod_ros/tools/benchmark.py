@@ -425,6 +425,22 @@ def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
     return rows
 
 
+#: The wake-up rows of the standing stack: (row key, node, what it is, how it is woken).
+STANDING_WAKEUPS = (
+    ('teleop', names.TELEOP_NODE, 'idle teleop',
+     "its main thread's voluntary context switches (the executor's thread)"),
+    ('gait', names.GAIT_NODE, 'standing gait',
+     'it ticks with the sim (100 Hz) by design: lockstep needs every tick; once a tick, by '
+     '/clock (its sensor streams are polled)'),
+    ('ik', names.IK_NODE, 'standing IK',
+     'once a tick, by the foot targets (IMU and ground estimates polled)'),
+    ('joint_publisher', names.JOINT_PUBLISHER_NODE, 'standing joint publisher',
+     'once a tick, by the joint targets'),
+    ('sim', names.SIM_NODE, 'standing sim',
+     'its 300 steps a second and the companions (the 18 commands polled)'),
+)
+
+
 def stack_rows(fig, window: float) -> list[Row]:
     """The rows of :func:`hexapod_ros.tools.bench_stack.stack_at_real_time`'s figures."""
     d = fig.diagnostics
@@ -441,22 +457,9 @@ def stack_rows(fig, window: float) -> list[Row]:
            Row('standing_cpu_percent_teleop', 'CPU, teleop idle',
                fig.standing_cpu[names.TELEOP_NODE], '% of one core',
                'no timer, no spun /clock reader'),
-           Row('standing_wakeups_teleop', 'wake-ups of the idle teleop',
-               fig.standing_wakeups[names.TELEOP_NODE], 'per s',
-               "its main thread's voluntary context switches (the executor's thread)"),
-           Row('standing_wakeups_gait', 'wake-ups of the standing gait',
-               fig.standing_wakeups[names.GAIT_NODE], 'per s',
-               'it ticks with the sim (100 Hz) by design: lockstep needs every tick; once a '
-               'tick, by /clock (its sensor streams are polled)'),
-           Row('standing_wakeups_ik', 'wake-ups of the standing IK',
-               fig.standing_wakeups[names.IK_NODE], 'per s',
-               'once a tick, by the foot targets (IMU and ground estimates polled)'),
-           Row('standing_wakeups_joint_publisher', 'wake-ups of the standing joint publisher',
-               fig.standing_wakeups[names.JOINT_PUBLISHER_NODE], 'per s',
-               'once a tick, by the joint targets'),
-           Row('standing_wakeups_sim', 'wake-ups of the standing sim',
-               fig.standing_wakeups[names.SIM_NODE], 'per s',
-               'its 300 steps a second and the companions (the 18 commands polled)')]
+           *(Row(f'standing_wakeups_{key}', f'wake-ups of the {what}',
+                 fig.standing_wakeups[node], 'per s', how)
+             for key, node, what, how in STANDING_WAKEUPS)]
           if fig.standing_cpu else []),
         Row('stack_rtf', 'achieved real-time factor (stack, asked 1)',
             d['achieved_real_time_factor'], 'x', 'from /diagnostics'),
