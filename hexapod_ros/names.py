@@ -72,7 +72,7 @@ FOXGLOVE_NODE = 'foxglove'
 SIM_COMMANDS_READERS = 'commands'  # the sim's 18 command topics
 GAIT_SENSOR_READERS = 'sensors'  # the gait's contacts, tick joint states, IMU
 IK_LEVEL_READERS = 'level'  # the IK's IMU and ground estimates
-TELEOP_CLOCK_READER = 'clock'  # the idle teleop's /clock
+CLOCK_READER = 'clock'  # a PolledClock's /clock (the idle teleop's)
 
 
 def helper_node(node: str, suffix: str) -> str:

@@ -161,7 +161,7 @@ def test_each_command_stream_joins_one_stack(stacks, ns) -> None:
     # The teleop's clock: its polled reader (a hidden helper node) while idle, its own
     # subscription too while moving (hexapod_ros.nodes.message_time.PolledClock).
     teleop = {(names.TELEOP_NODE, ns),
-              (names.helper_node(names.TELEOP_NODE, names.TELEOP_CLOCK_READER), ns)}
+              (names.helper_node(names.TELEOP_NODE, names.CLOCK_READER), ns)}
     assert teleop & clock_subs, f'{ns}/{names.TELEOP_NODE} should follow {ns}/clock: {clock_subs}'
     root_clock = {(i.node_name, i.node_namespace)
                   for i in probe.get_subscriptions_info_by_topic('/clock')}

@@ -184,6 +184,6 @@ def test_the_stack_reads_clock_only_where_it_is_used(stack):
     if names.TELEOP_NODE in readers:  # the teleop streaming a motion
         readers.remove(names.TELEOP_NODE)
     expected = sorted([names.GAIT_NODE,
-                       names.helper_node(names.TELEOP_NODE, names.TELEOP_CLOCK_READER)])
+                       names.helper_node(names.TELEOP_NODE, names.CLOCK_READER)])
     assert readers == expected, f'/clock readers of the stack: {readers}, expected {expected}'
     assert_alive(s)

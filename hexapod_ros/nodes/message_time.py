@@ -85,7 +85,7 @@ class PolledClock:
     def __init__(self, node: Node, time: MessageTime) -> None:
         self._time = time
         self._clock = node.get_clock()
-        self._readers = PolledReaders(node, names.TELEOP_CLOCK_READER)
+        self._readers = PolledReaders(node, names.CLOCK_READER)
         self._readers.add('clock', ClockMsg, names.CLOCK_TOPIC)
 
     def now(self) -> Time:

@@ -196,27 +196,30 @@ class SimNode(Node):
             self._loop.set_real_time_factor(float(v['real_time_factor']))
         self._loop.stall_timeout = float(v['stall_timeout'])
 
-    def _on_command(self, i: int, value: float) -> None:
-        slack = float(self._values['command_slack'])
-        if not self.sim.limits.accepts_joint(i, value, slack):
-            self._loop.command(i, None)  # it came: the tick does not wait for it
-            self._drop(f'command {value!r} for {names.JOINT_NAMES[i]} (allowed: '
-                       f'{self.sim.limits.allowed(i, slack)})')
-            return
-        self._loop.command(i, value)
-        self.commands_received += 1
-
     def _take_commands(self) -> None:
-        """Every command value that came since the last call, topic by topic, in order."""
+        """Every command value that came since the last call, topic by topic, in order: a
+        value that is not a Float64, not finite or more than ``command_slack`` outside its
+        joint's range is counted and dropped (it has come all the same: its tick does not wait
+        for it)."""
+        slack = float(self._values['command_slack'])
+        limits = self.sim.limits
         for i in range(names.NUM_JOINTS):
             for data in self._commands.take(i):
                 try:
                     value = float64_data(data)
                 except ValueError as exc:
-                    self._loop.command(i, None)  # it came: the tick does not wait for it
-                    self._drop(f'a command for {names.JOINT_NAMES[i]}: {exc}')
+                    self._refuse(i, f'a command for {names.JOINT_NAMES[i]}: {exc}')
                     continue
-                self._on_command(i, value)
+                if not limits.accepts_joint(i, value, slack):
+                    self._refuse(i, f'command {value!r} for {names.JOINT_NAMES[i]} (allowed: '
+                                    f'{limits.allowed(i, slack)})')
+                    continue
+                self._loop.command(i, value)
+                self.commands_received += 1
+
+    def _refuse(self, i: int, what: str) -> None:
+        self._loop.command(i, None)
+        self._drop(what)
 
     def _on_companion(self, msg: Header) -> None:
         self._take_commands()  # the values of its tick came before it
