@@ -1,36 +1,17 @@
-"""Polled readers (hexapod_ros.nodes.polled) over real rclpy and Fast DDS, and the serialized
-Float64 reader the sim takes its 18 commands with."""
+"""Polled readers (hexapod_ros.nodes.polled) over real rclpy and Fast DDS (the serialized
+Float64 reader the sim takes its 18 commands with: test_wire.py)."""
 
 from __future__ import annotations
 
-import math
-import struct
 import time
 
 import pytest
-from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64
 
-from hexapod_ros.nodes.polled import PolledReaders, float64_data
+from hexapod_ros.nodes.polled import PolledReaders
+from hexapod_ros.nodes.wire import float64_data
 
 pytestmark = [pytest.mark.ros]
-
-
-@pytest.mark.parametrize('value', [0.0, -1.25, 1e300, -math.inf, 5e-324])
-def test_float64_data_reads_what_rclpy_serialized(value) -> None:
-    data = serialize_message(Float64(data=value))
-    assert float64_data(data) == value, f'{data!r} should read {value}'
-
-
-def test_float64_data_reads_big_endian_and_nan() -> None:
-    assert float64_data(b'\x00\x00\x00\x00' + struct.pack('>d', 2.5)) == 2.5, 'plain CDR, BE'
-    assert math.isnan(float64_data(serialize_message(Float64(data=math.nan)))), 'NaN stays NaN'
-
-
-@pytest.mark.parametrize('data', [b'', b'\x00\x01\x00', b'\x00\x01\x00\x00\x01', b'\x12\x34junk'])
-def test_float64_data_refuses_what_is_not_a_float64(data) -> None:
-    with pytest.raises(ValueError, match='not a serialized std_msgs/Float64'):
-        float64_data(data)
 
 
 @pytest.fixture

@@ -35,7 +35,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
-from geometry_msgs.msg import Pose, PoseArray, Twist
+from geometry_msgs.msg import PoseArray, Twist
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import String
@@ -46,6 +46,7 @@ from hexapod_ros.core.gait import PATTERNS, GaitEngine
 from hexapod_ros.core.gait_timing import TickClock, TwistWatchdog
 from hexapod_ros.core.kinematics import DEFAULT_STANCE_RADIUS, Kinematics
 from hexapod_ros.core.robot_model import default_geometry
+from hexapod_ros.nodes import wire
 from hexapod_ros.nodes.message_time import MessageTime
 from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare, keyword_defaults
 from hexapod_ros.nodes.qos import LATCHED, STREAM
@@ -88,8 +89,7 @@ class GaitNode(Node):
         self._watchdog = TwistWatchdog(float(self._values['cmd_vel_timeout']))
         self._now: float | None = None  # time of the last tick [s]
         self._feet_pub = self.create_publisher(PoseArray, names.FOOT_TARGETS_TOPIC, STREAM)
-        self._feet_msg = PoseArray(poses=[Pose() for _ in range(names.NUM_LEGS)])
-        self._feet_msg.header.frame_id = names.GROUND_FRAME
+        self._feet = wire.PoseArrayWriter(names.NUM_LEGS, names.GROUND_FRAME)
         self._max_pub = self.create_publisher(Twist, names.MAX_VELOCITY_TOPIC, LATCHED)
         self.create_subscription(Twist, names.CMD_VEL_TOPIC, self._on_cmd_vel, STREAM)
         self.create_subscription(String, names.GAIT_PATTERN_TOPIC, self._on_pattern, LATCHED)
@@ -182,12 +182,8 @@ class GaitNode(Node):
         dt = self._ticks.step(t)
         if dt is not None:  # not the first tick, and the clock moved on
             self._step(t, dt)
-        msg = self._feet_msg
-        msg.header.stamp = stamp
-        for pose, (x, y, z) in zip(msg.poses, self._engine.feet.tolist(), strict=True):
-            pose.position.x, pose.position.y, pose.position.z = x, y, z
         self._sensors.publish_ground(self._engine.ground_height)  # before the feet the IK answers
-        self._feet_pub.publish(msg)
+        self._feet_pub.publish(self._feet.encode((stamp.sec, stamp.nanosec), self._engine.feet))
 
     def _step(self, t: float, dt: float) -> None:
         moving = bool(np.any(self._watchdog.twist != 0))

@@ -41,6 +41,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
+from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import PoseArray, PoseStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -53,6 +54,7 @@ from hexapod_ros.core.load_compensation import CommandCompensation
 from hexapod_ros.core.posture_blend import PoseBlend
 from hexapod_ros.core.robot_model import default_geometry
 from hexapod_ros.core.stance import standing_angles
+from hexapod_ros.nodes import wire
 from hexapod_ros.nodes.message_time import MessageTime
 from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare
 from hexapod_ros.nodes.qos import LATCHED, STREAM
@@ -90,8 +92,11 @@ class IKNode(Node):
         self._time = MessageTime(self)  # sim time: the foot targets' stamps, no /clock reader
         self._sim = ParameterFollower(self, names.SIM_NODE, SIM_ACTUATOR, self._on_sim_actuator)
         self._pub = self.create_publisher(JointState, names.JOINT_TARGETS_TOPIC, STREAM)
-        self._out = JointState(name=list(names.JOINT_NAMES))
-        self.create_subscription(PoseArray, names.FOOT_TARGETS_TOPIC, self._on_feet, STREAM)
+        self._out = wire.JointStateWriter(names.JOINT_NAMES, velocity=False, effort=False)
+        # Raw: the foot targets are read straight from their bytes (hexapod_ros.nodes.wire;
+        # rclpy's conversion of the six poses cost ~60 us a tick on the path to the commands).
+        self.create_subscription(PoseArray, names.FOOT_TARGETS_TOPIC, self._on_feet, STREAM,
+                                 raw=True)
         self.create_subscription(PoseStamped, names.BODY_POSE_TOPIC, self._on_pose, LATCHED)
         self._level = LevelInputs(self, self._kin, self._values, self._drop)
         self._guard = ParameterGuard(self, SPECS, self._apply,
@@ -131,11 +136,8 @@ class IKNode(Node):
         if answer is not None:
             self._publish(answer)
 
-    def _publish(self, stamp) -> None:
-        out = self._out
-        out.header.stamp = stamp
-        out.position = self._command.reshape(-1).tolist()
-        self._pub.publish(out)
+    def _publish(self, stamp: TimeMsg) -> None:
+        self._pub.publish(self._out.encode((stamp.sec, stamp.nanosec), self._command.reshape(-1)))
 
     def _on_pose(self, msg: PoseStamped) -> None:
         p, q = msg.pose.position, msg.pose.orientation
@@ -148,23 +150,29 @@ class IKNode(Node):
         rpy = np.asarray(rpy_from_quat(quat / norm), float)
         self._blend.command(np.concatenate([xyz, rpy]))
 
-    def _on_feet(self, msg: PoseArray) -> None:
-        self._time.set(msg.header.stamp)
-        if len(msg.poses) != names.NUM_LEGS:
-            self._drop(f'foot targets with {len(msg.poses)} poses (expected {names.NUM_LEGS})',
-                       msg.header.stamp)
+    def _on_feet(self, data: bytes) -> None:
+        try:
+            (sec, nanosec), feet = wire.read_pose_array(data)
+        except ValueError as exc:
+            self._drop(f'foot targets that are not a PoseArray: {exc}')
             return
-        feet = np.array([[p.position.x, p.position.y, p.position.z] for p in msg.poses])
+        header_stamp = TimeMsg(sec=sec, nanosec=nanosec)
+        self._time.set(header_stamp)
+        if len(feet) != names.NUM_LEGS:
+            self._drop(f'foot targets with {len(feet)} poses (expected {names.NUM_LEGS})',
+                       header_stamp)
+            return
+        feet = np.array(feet)  # its own: not a view of the message bytes
         if not np.all(np.isfinite(feet)):
-            self._drop('non-finite foot targets', msg.header.stamp)
+            self._drop('non-finite foot targets', header_stamp)
             return
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        stamp = sec + nanosec * 1e-9
         pose = self._blend.step(
             stamp,
             float(self._values['posture_rate_linear']),
             np.radians(float(self._values['posture_rate_angular'])))
         self._level.take()
-        pose = self._level.pose(msg.header.stamp, pose, feet)
+        pose = self._level.pose(header_stamp, pose, feet)
         result = self._kin.solve(feet, pose[:3], pose[3:])
         if not result.all_ok:
             self.unreachable += 1
@@ -178,7 +186,7 @@ class IKNode(Node):
             self.get_logger().warning(
                 f'load_compensation waits for /{names.SIM_NODE} kp (> 0) and armature',
                 throttle_duration_sec=5.0)
-        self._publish(msg.header.stamp)
+        self._publish(header_stamp)
 
 
 def main(args=None) -> None:

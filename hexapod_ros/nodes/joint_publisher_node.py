@@ -23,9 +23,10 @@ command and its companion, so that the tick it was for is not left waiting.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
+from builtin_interfaces.msg import Time as TimeMsg
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Header
@@ -36,6 +37,7 @@ from hexapod_ros.core.gait_timing import StampClock
 from hexapod_ros.core.joint_limits import JointLimits
 from hexapod_ros.core.robot_model import default_geometry
 from hexapod_ros.core.startup_ramp import StartupRamp
+from hexapod_ros.nodes import wire
 from hexapod_ros.nodes.message_time import MessageTime
 from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare
 from hexapod_ros.nodes.qos import COMMAND_STREAM, STREAM
@@ -52,15 +54,17 @@ SPECS = (
 )
 
 
-def reorder(msg: JointState, order: tuple[str, ...]) -> np.ndarray | None:
-    """Positions of ``msg`` in ``order`` (None if a name is missing or lengths disagree)."""
-    if len(msg.name) != len(msg.position):
+def reorder(joint_names: Sequence[str], positions: Sequence[float],
+            order: tuple[str, ...]) -> np.ndarray | None:
+    """``positions`` (one per name of ``joint_names``) in ``order`` (None if a name is missing
+    or the lengths disagree)."""
+    if len(joint_names) != len(positions):
         return None
-    if tuple(msg.name) == order:  # the IK's order: no lookup
-        return np.array(msg.position, float)
-    index = {n: i for i, n in enumerate(msg.name)}
+    if tuple(joint_names) == order:  # the IK's order: no lookup
+        return np.array(positions, float)
+    index = {n: i for i, n in enumerate(joint_names)}
     try:
-        return np.array([msg.position[index[n]] for n in order], float)
+        return np.array([positions[index[n]] for n in order], float)
     except KeyError:
         return None
 
@@ -76,13 +80,17 @@ class JointPublisherNode(Node):
         self._pubs = [
             self.create_publisher(Float64, t, COMMAND_STREAM) for t in names.COMMAND_TOPICS]
         self._sync_pub = self.create_publisher(Header, names.COMMAND_SYNC_TOPIC, COMMAND_STREAM)
-        self._value, self._sync = Float64(), Header()
+        self._sync = wire.StampWriter('')  # std_msgs/Header, no frame
+        self._targets = wire.JointStateReader()
         self._command: list[float] | None = None  # the last 18 commands sent [rad]
         self._stamps = StampClock()  # the ramp's time (not _clock: rclpy's node clock)
         self.bad_messages = 0
         self.published = 0
         self._time = MessageTime(self)  # sim time: the targets' stamps, no /clock reader
-        self.create_subscription(JointState, names.JOINT_TARGETS_TOPIC, self._on_targets, STREAM)
+        # Raw: the targets are read, and the 19 messages written, straight from and to their
+        # bytes (hexapod_ros.nodes.wire), without rclpy's per-field conversion.
+        self.create_subscription(JointState, names.JOINT_TARGETS_TOPIC, self._on_targets, STREAM,
+                                 raw=True)
         self._state_sub = self.create_subscription(
             JointState, names.JOINT_STATES_TOPIC, self._on_state, STREAM)
         self._guard = ParameterGuard(self, SPECS, self._apply)
@@ -91,22 +99,21 @@ class JointPublisherNode(Node):
     def ramping(self) -> bool:
         return self._ramp.ramping
 
-    def _drop(self, why: str, stamp) -> None:
+    def _drop(self, why: str, stamp: TimeMsg | None) -> None:
+        """Count and log bad targets; answer the tick ``stamp`` (if known) with the last
+        command."""
         self.bad_messages += 1
         self.get_logger().warning(
             f'dropped joint targets {why} ({self.bad_messages} bad messages so far)',
             throttle_duration_sec=2.0)
-        if self._command is not None:
+        if self._command is not None and stamp is not None:
             self._send(stamp)
 
     def _send(self, stamp) -> None:
         """The last commands on the 18 topics, then the companion stamped ``stamp``."""
-        value = self._value
         for pub, angle in zip(self._pubs, self._command, strict=True):
-            value.data = angle
-            pub.publish(value)
-        self._sync.stamp = stamp
-        self._sync_pub.publish(self._sync)
+            pub.publish(wire.float64(angle))
+        self._sync_pub.publish(self._sync.encode((stamp.sec, stamp.nanosec)))
         self.published += 1
 
     def _apply(self, changed: Mapping[str, Value]) -> None:
@@ -115,23 +122,29 @@ class JointPublisherNode(Node):
             setattr(self._ramp, name, float(value))
 
     def _on_state(self, msg: JointState) -> None:
-        q = reorder(msg, names.JOINT_NAMES)
+        q = reorder(msg.name, msg.position, names.JOINT_NAMES)
         if q is not None:
             self._ramp.measure(q)
 
-    def _on_targets(self, msg: JointState) -> None:
-        self._time.set(msg.header.stamp)
-        target = reorder(msg, names.JOINT_NAMES)
+    def _on_targets(self, data: bytes) -> None:
+        try:
+            (sec, nanosec), joint_names, positions = self._targets.read(data)
+        except ValueError as exc:
+            self._drop(f'that are not a JointState ({exc})', None)
+            return
+        stamp = TimeMsg(sec=sec, nanosec=nanosec)
+        self._time.set(stamp)
+        target = reorder(joint_names, positions, names.JOINT_NAMES)
         if target is None or not np.all(np.isfinite(target)):
-            self._drop('that are incomplete or not finite', msg.header.stamp)
+            self._drop('that are incomplete or not finite', stamp)
             return
         taken = self._limits.accepts(target)
         if not np.all(taken):
             i = int(np.flatnonzero(~taken)[0])
             self._drop(f'outside the joint ranges ({names.JOINT_NAMES[i]} = {target[i]:g}; '
-                       f'allowed: {self._limits.allowed(i)})', msg.header.stamp)
+                       f'allowed: {self._limits.allowed(i)})', stamp)
             return
-        t = self._stamps.update(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+        t = self._stamps.update(sec + nanosec * 1e-9)
         step = self._ramp.step(self._limits.clip(target), t)
         if step.started_from:
             self.get_logger().info(f'ramping to the targets over {self._ramp.ramp_time:g} s from '
@@ -146,7 +159,7 @@ class JointPublisherNode(Node):
         if step.command is None:
             return
         self._command = step.command.tolist()
-        self._send(msg.header.stamp)
+        self._send(stamp)
 
 
 def main(args=None) -> None:

@@ -24,16 +24,13 @@ namespaced stack) apply to its topics too.
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Hashable
 from typing import Any
 
 import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.serialization import deserialize_message
 from rclpy.time_source import USE_SIM_TIME_NAME
-from std_msgs.msg import Float64
 
 from hexapod_ros import names
 
@@ -86,30 +83,6 @@ class PolledReaders:
     def destroy(self) -> None:
         """Destroy the readers and the helper node."""
         self._helper.destroy_node()
-
-
-#: Encapsulation identifiers (the first two bytes of a serialized message) of plain CDR (XCDR1)
-#: and plain CDR2, big and little endian: in all four a lone double follows the 4-byte header.
-_PLAIN_CDR = {b'\x00\x00': struct.Struct('>d'), b'\x00\x01': struct.Struct('<d'),
-              b'\x00\x06': struct.Struct('>d'), b'\x00\x07': struct.Struct('<d')}
-
-
-def float64_data(data: bytes) -> float:
-    """The ``data`` field of a serialized ``std_msgs/Float64`` (a ``raw`` reader's sample).
-
-    Read straight from the bytes for plain CDR (what Fast DDS sends: half the cost of taking a
-    typed message, 18 values a tick in the sim), through rclpy's deserializer for any other
-    encapsulation.
-
-    :raises ValueError: the bytes are not a serialized Float64.
-    """
-    unpack = _PLAIN_CDR.get(bytes(data[:2]))
-    if unpack is not None and len(data) >= 4 + unpack.size:
-        return unpack.unpack_from(data, 4)[0]
-    try:
-        return float(deserialize_message(bytes(data), Float64).data)
-    except Exception as exc:  # rclpy raises its own error types for bad bytes
-        raise ValueError(f'not a serialized std_msgs/Float64 ({len(data)} bytes): {exc}') from None
 
 
 def _never_called(_msg: object) -> None:

@@ -6,10 +6,12 @@
 ``hexapod/joint_states_tick`` (for the gait, which needs them once per tick) and ``/clock``
 (last, so that a node woken by the clock finds the state of that time already sent), all
 stamped with the physics time; ``/diagnostics`` when asked; ``/robot_description`` (latched)
-once. The messages are built once and refilled. Where ``tf2_msgs`` is importable (a full
-ROS 2 install) ``odom`` -> ``base_link`` goes on ``tf`` with each odometry message
-(:mod:`hexapod_ros.interop.tf`; ``/tf`` in the root namespace, ``/NS/tf`` under one); where it
-is not (a pip install: it is not on PyPI) no TF is published and the node says so once.
+once. The state messages go out serialized by :mod:`hexapod_ros.nodes.wire` (the messages
+rclpy would send, without its per-field conversion: that cost the sim ~0.3 ms of a core per
+tick). Where ``tf2_msgs`` is importable (a full ROS 2 install) ``odom`` -> ``base_link`` goes
+on ``tf`` with each odometry message (:mod:`hexapod_ros.interop.tf`; ``/tf`` in the root
+namespace, ``/NS/tf`` under one); where it is not (a pip install: it is not on PyPI) no TF is
+published and the node says so once.
 
 Frames: odometry ``odom`` -> ``base_link`` (twist in ``base_link``), the IMU in ``imu_link``
 (= ``base_link`` axes); quaternions (x, y, z, w) as ROS orders them.
@@ -26,14 +28,17 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu, JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+from std_msgs.msg import Float64MultiArray, String
 
 from hexapod_ros import names
 from hexapod_ros.interop import tf
+from hexapod_ros.nodes import wire
 from hexapod_ros.nodes.qos import LATCHED, SIM_STATE_STREAM, STREAM
 from hexapod_ros.sim.simulation import Simulation
 
 IMU_FRAME = 'imu_link'
+#: The foot contacts' layout: one dimension, the legs.
+CONTACT_LABEL, CONTACT_STRIDE = 'leg', names.NUM_LEGS
 #: History depth of the ``tf`` publisher (tf2's transform broadcasters use 100).
 TF_DEPTH = 100
 
@@ -66,25 +71,6 @@ def odometry(t: TimeMsg, xyz: np.ndarray, quat: np.ndarray, linear: np.ndarray,
     _set3(odom.twist.twist.linear, linear)
     _set3(odom.twist.twist.angular, angular)
     return odom
-
-
-def imu(t: TimeMsg, quat: np.ndarray, gyro: np.ndarray, accel: np.ndarray) -> Imu:
-    """Orientation in the world, angular velocity [rad/s] and specific force [m/s^2]."""
-    msg = Imu()
-    msg.header.stamp = t
-    msg.header.frame_id = IMU_FRAME
-    _set_quat(msg.orientation, quat)
-    _set3(msg.angular_velocity, gyro)
-    _set3(msg.linear_acceleration, accel)
-    return msg
-
-
-def foot_contacts(forces: np.ndarray) -> Float64MultiArray:
-    """The floor's normal force on each foot [N], leg k at index k."""
-    msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label='leg', size=names.NUM_LEGS, stride=6)]
-    msg.data = [float(f) for f in forces]
-    return msg
 
 
 def diagnostics(t: TimeMsg, message: str, warn: bool,
@@ -125,8 +111,11 @@ class StatePublishers:
         self._diag_pub = node.create_publisher(DiagnosticArray, names.DIAGNOSTICS_TOPIC, STREAM)
         self._desc_pub = node.create_publisher(String, names.ROBOT_DESCRIPTION_TOPIC, LATCHED)
         self._desc_pub.publish(String(data=urdf))
-        self._js = JointState(name=list(names.JOINT_NAMES))
-        self._clock = ClockMsg()
+        self._js = wire.JointStateWriter(names.JOINT_NAMES)
+        self._odom = wire.OdometryWriter(names.ODOM_FRAME, names.BASE_LINK)
+        self._imu = wire.ImuWriter(IMU_FRAME)
+        self._contacts = wire.Float64ArrayWriter(names.NUM_LEGS, CONTACT_LABEL, CONTACT_STRIDE)
+        self._clock = wire.StampWriter()
         #: The ``tf`` publisher, or None without ``tf2_msgs``.
         self.tf_pub = None
         if tf.tf2_available():
@@ -149,24 +138,21 @@ class StatePublishers:
     def step(self, sim: Simulation, steps: int, t_ns: int) -> None:
         """The state after control step number ``steps`` of ``sim``, at sim time ``t_ns``
         [ns]."""
-        t = stamp_ns(t_ns)
-        js = self._js
-        js.header.stamp = t
-        js.position = sim.joint_positions().tolist()
-        js.velocity = sim.joint_velocities().tolist()
-        js.effort = sim.joint_efforts().tolist()
+        t = wire.stamp_of_ns(t_ns)
+        js = self._js.encode(t, sim.joint_positions(), sim.joint_velocities(),
+                             sim.joint_efforts())
         self._js_pub.publish(js)
         if steps % self.odom_every == 0:
-            odom = odometry(t, *sim.base_pose(), *sim.base_twist_body())
-            self._odom_pub.publish(odom)
+            pose, twist = sim.base_pose(), sim.base_twist_body()
+            self._odom_pub.publish(self._odom.encode(t, *pose, *twist))
             if self.tf_pub is not None:
+                odom = odometry(stamp_ns(t_ns), *pose, *twist)
                 self.tf_pub.publish(tf.tf_message([tf.odom_transform(odom)]))
-            self._imu_pub.publish(imu(t, *sim.imu()))
-            self._contact_pub.publish(foot_contacts(sim.foot_contacts()))
+            self._imu_pub.publish(self._imu.encode(t, *sim.imu()))
+            self._contact_pub.publish(self._contacts.encode(sim.foot_contacts()))
         if steps % self.clock_every == 0:
             self._tick_js_pub.publish(js)
-            self._clock.clock = t
-            self._clock_pub.publish(self._clock)
+            self._clock_pub.publish(self._clock.encode(t))
 
     def diagnostics(self, t_ns: int, steps: int, resets: int, received: int,
                     dropped: int, timing: Mapping[str, float]) -> None:

@@ -63,11 +63,12 @@ from hexapod_ros.core.joint_limits import COMMAND_SLACK
 from hexapod_ros.core.pid import PAPER_GAINS
 from hexapod_ros.core.robot_model import expand_xacro
 from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare
-from hexapod_ros.nodes.polled import PolledReaders, float64_data
+from hexapod_ros.nodes.polled import PolledReaders
 from hexapod_ros.nodes.qos import STREAM
 from hexapod_ros.nodes.runner import run
 from hexapod_ros.nodes.sim_messages import StatePublishers
 from hexapod_ros.nodes.terrain_io import TERRAIN_SPECS
+from hexapod_ros.nodes.wire import float64_data
 from hexapod_ros.sim import actuator, lockstep, model, pacing, terrain
 from hexapod_ros.sim.lockstep import SimLoop
 from hexapod_ros.sim.simulation import Simulation

@@ -27,9 +27,8 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64MultiArray
 
 from hexapod_ros import names
 from hexapod_ros.core import body_level, posture_blend
@@ -38,6 +37,7 @@ from hexapod_ros.core.foot_sensing import FootSensing
 from hexapod_ros.core.gait import GaitEngine
 from hexapod_ros.core.gait import params as gait_params
 from hexapod_ros.core.kinematics import Kinematics
+from hexapod_ros.nodes import wire
 from hexapod_ros.nodes.params import ParamSpec, Value, closed, keyword_defaults
 from hexapod_ros.nodes.polled import PolledReaders
 from hexapod_ros.nodes.qos import STREAM
@@ -100,16 +100,6 @@ def _stamp_s(stamp) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def _fields(what: str, msg) -> tuple:
-    """The message fields :class:`~hexapod_ros.core.foot_sensing.FootSensing` takes."""
-    if what == 'forces':
-        return (msg.data,)
-    if what == 'joints':
-        return (msg.name, msg.position)
-    o = msg.orientation
-    return ([o.x, o.y, o.z, o.w],)
-
-
 class GaitSensors:
     """The gait node's contact, joint-state and IMU inputs and its ground output.
 
@@ -123,32 +113,36 @@ class GaitSensors:
         self._drop = drop
         self.sensing = FootSensing(kin)
         self._pub = node.create_publisher(Float64MultiArray, names.GROUND_TOPIC, STREAM)
-        self._ground = Float64MultiArray()
-        self._ground.layout.dim = [
-            MultiArrayDimension(label='leg', size=names.NUM_LEGS, stride=names.NUM_LEGS)]
+        self._ground = wire.Float64ArrayWriter(names.NUM_LEGS, 'leg')
         # The three streams are read once per tick, what came since the last, still serialized
         # (raw) until then: the readers are polled (PolledReaders), so their messages do not
         # wake the node (they come just before the /clock that drives the tick). Parsing 300
         # joint states a second in callbacks once queued the gait's /clock behind them and
         # slowed the lockstep chain to 0.07 of real time (hexapod_demo --quick at
-        # real_time_factor 0.6); deserializing each cost the gait ~8 % of a core.
-        self._kinds = {'forces': Float64MultiArray, 'joints': JointState, 'attitude': Imu}
+        # real_time_factor 0.6); deserializing each with rclpy cost the gait ~8 % of a core.
+        # They are read straight from the bytes (hexapod_ros.nodes.wire).
+        joints = wire.JointStateReader()
+        self._parse = {
+            'forces': lambda data: (wire.read_float64_array(data),),
+            'joints': lambda data: joints.read(data)[1:],
+            'attitude': lambda data: (wire.read_imu_orientation(data)[1],),
+        }
         self._readers = PolledReaders(node, names.GAIT_SENSOR_READERS)
-        for what, topic in (('forces', names.FOOT_CONTACTS_TOPIC),
-                            ('joints', names.TICK_JOINT_STATES_TOPIC),
-                            ('attitude', names.IMU_TOPIC)):
-            self._readers.add(what, self._kinds[what], topic, raw=True, depth=STREAM)
+        for what, kind, topic in (
+                ('forces', Float64MultiArray, names.FOOT_CONTACTS_TOPIC),
+                ('joints', JointState, names.TICK_JOINT_STATES_TOPIC),
+                ('attitude', Imu, names.IMU_TOPIC)):
+            self._readers.add(what, kind, topic, raw=True, depth=STREAM)
 
     def _take(self) -> None:
         """Pass the samples that came since the last tick to the sensing, in order, stamped
         with the node's time now: the newest good one of each stream stands, and every
         malformed one is counted and dropped."""
         t = self._node.get_clock().now().nanoseconds * 1e-9
-        for what, kind in self._kinds.items():
+        for what, parse in self._parse.items():
             for data in self._readers.take(what):
                 try:
-                    m = deserialize_message(data, kind)
-                    getattr(self.sensing, what)(t, *_fields(what, m))
+                    getattr(self.sensing, what)(t, *parse(data))
                 except ValueError as exc:
                     self._drop(f'a sensor message: {exc}')
 
@@ -164,8 +158,7 @@ class GaitSensors:
 
     def publish_ground(self, ground: np.ndarray) -> None:
         """Send the ``(6,)`` ground estimates in O [m]."""
-        self._ground.data = np.asarray(ground, dtype=float).tolist()
-        self._pub.publish(self._ground)
+        self._pub.publish(self._ground.encode(ground))
 
 
 class LevelInputs:
@@ -189,9 +182,11 @@ class LevelInputs:
         # Polled at each foot-target message (PolledReaders): both come just before it (the
         # IMU with the sim's state, the ground from the gait right before its feet), so they
         # need not wake the node.
+        # Taken serialized and read straight from the bytes (hexapod_ros.nodes.wire).
         self._readers = PolledReaders(node, names.IK_LEVEL_READERS)
-        self._readers.add('imu', Imu, names.IMU_TOPIC, depth=STREAM)
-        self._readers.add('ground', Float64MultiArray, names.GROUND_TOPIC, depth=STREAM)
+        self._readers.add('imu', Imu, names.IMU_TOPIC, raw=True, depth=STREAM)
+        self._readers.add('ground', Float64MultiArray, names.GROUND_TOPIC, raw=True,
+                          depth=STREAM)
 
     @property
     def ground(self) -> np.ndarray:
@@ -203,10 +198,16 @@ class LevelInputs:
         """Take the IMU orientations and ground estimates that came since the last call, in
         order (call it once per foot-target message, before :meth:`pose`): the newest good one
         of each stands, every malformed one is counted and dropped."""
-        for imu in self._readers.take('imu'):
-            self._on_imu(imu)
-        for ground in self._readers.take('ground'):
-            self._on_ground(ground)
+        for data in self._readers.take('imu'):
+            try:
+                self._on_imu(wire.read_imu_orientation(data)[1])
+            except ValueError as exc:
+                self._drop(f'an IMU message: {exc}')
+        for data in self._readers.take('ground'):
+            try:
+                self._on_ground(wire.read_float64_array(data))
+            except ValueError as exc:
+                self._drop(f'ground estimates: {exc}')
 
     def destroy(self) -> None:
         """Destroy the readers (their helper node)."""
@@ -234,20 +235,17 @@ class LevelInputs:
             self.leveler.reset()
         self.enabled = enabled
 
-    def _on_imu(self, msg: Imu) -> None:
-        o = msg.orientation
-        quat = np.array([o.x, o.y, o.z, o.w])
+    def _on_imu(self, quat: np.ndarray) -> None:
         if not (np.all(np.isfinite(quat)) and np.linalg.norm(quat) > 1e-6):
             self._drop('an IMU orientation that is not finite or is zero')
             return
-        self._quat = quat
+        self._quat = np.array(quat)  # its own: not a view of the message bytes
 
-    def _on_ground(self, msg: Float64MultiArray) -> None:
-        g = np.asarray(msg.data, float)
+    def _on_ground(self, g: np.ndarray) -> None:
         if g.shape != (names.NUM_LEGS,) or not np.all(np.isfinite(g)):
             self._drop(f'ground estimates with {g.size} values or a non-finite one')
             return
-        self._ground = g
+        self._ground = np.array(g)
 
     def pose(self, stamp, pose: np.ndarray, feet: np.ndarray) -> np.ndarray:
         """The body pose (x, y, z [m], roll, pitch, yaw [rad]) for the IK at ``stamp``
