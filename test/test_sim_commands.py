@@ -111,3 +111,53 @@ def test_in_lockstep_a_companion_before_its_values_releases_the_tick() -> None:
         assert np.max(np.abs(q - hold)) < 0.05, (
             f'the held pose should stay within 0.05 rad, moved {np.max(np.abs(q - hold)):.3f}')
         assert not stack.dead(), f'the sim died: {stack.dead()}'
+
+
+def _policy(tid: int) -> tuple[int, int]:
+    """(scheduling policy, priority) of thread ``tid`` (without the reset-on-fork flag)."""
+    import os
+
+    return (os.sched_getscheduler(tid) & ~os.SCHED_RESET_ON_FORK,
+            os.sched_getparam(tid).sched_priority)
+
+
+def _may_be_real_time() -> bool:
+    """Whether this machine lets a process make a thread SCHED_FIFO (root, CAP_SYS_NICE or an
+    rtprio limit), tried on a child process."""
+    import subprocess
+    import sys
+
+    code = 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))'
+    return subprocess.run([sys.executable, '-c', code], capture_output=True).returncode == 0
+
+
+def test_the_loop_thread_is_real_time_while_paced_at_real_time() -> None:
+    """thread_priority (default 50): the sim's loop thread (its main thread) is SCHED_FIFO while
+    paced at real time, normal above it and at thread_priority 0; its DDS threads stay
+    normal. Where the machine refuses real-time scheduling the sim says so and runs normally."""
+    import os
+
+    allowed = _may_be_real_time()
+    with sim_alone(lockstep=False, real_time_factor=1.0) as (stack, probe, diag):
+        pid = stack.procs[names.SIM_NODE].pid  # the interpreter (the bootstrapper exec'd it)
+        d = diag.wait_next(probe)
+        if not allowed:
+            assert d['thread_priority'] == 0 and _policy(pid)[0] == os.SCHED_OTHER, d
+            assert 'could not set SCHED_FIFO priority 50' in stack.log(names.SIM_NODE), (
+                'a refused real-time priority should be reported')
+            return
+        assert _policy(pid) == (os.SCHED_FIFO, 50), (
+            f'the loop thread should be SCHED_FIFO 50 at real_time_factor 1, is {_policy(pid)}')
+        assert d['thread_priority'] == 50, f'/diagnostics thread_priority: {d}'
+        others = {int(t): _policy(int(t)) for t in os.listdir(f'/proc/{pid}/task')
+                  if int(t) != pid}
+        assert others and all(p == (os.SCHED_OTHER, 0) for p in others.values()), (
+            f'only the loop thread should be real-time; the others: {others}')
+        probe.set_or_raise(names.SIM_NODE, 'real_time_factor', 5.0)
+        assert _policy(pid)[0] == os.SCHED_OTHER, (
+            'above real time the loop runs flat out: it should not be real-time then')
+        probe.set_or_raise(names.SIM_NODE, 'real_time_factor', 1.0)
+        assert _policy(pid) == (os.SCHED_FIFO, 50), 'back at real time: real-time again'
+        probe.set_or_raise(names.SIM_NODE, 'thread_priority', 0)
+        assert _policy(pid)[0] == os.SCHED_OTHER, 'thread_priority 0: normal scheduling'
+        assert d['achieved_real_time_factor'] > 0.5, d

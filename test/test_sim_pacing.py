@@ -9,7 +9,14 @@ import math
 import numpy as np
 import pytest
 
-from hexapod_ros.sim.pacing import MAX_CATCH_UP, Pacer, PeriodRing, RealTimeFactorMeter
+from hexapod_ros.sim.pacing import (
+    MAX_CATCH_UP,
+    THREAD_PRIORITY,
+    Pacer,
+    PeriodRing,
+    RealTimeFactorMeter,
+    loop_priority,
+)
 
 PERIOD = 1.0 / 300.0
 
@@ -94,3 +101,19 @@ def test_real_time_factor_meter() -> None:
     meter = RealTimeFactorMeter(10.0, 0.0)
     assert meter.update(12.0, 1.0) == pytest.approx(0.5)
     assert meter.update(12.0, 5.0) == pytest.approx(0.5), 'no wall time passed: last value'
+
+
+@pytest.mark.parametrize(('rtf', 'priority'), [
+    (1.0, THREAD_PRIORITY), (0.5, THREAD_PRIORITY), (0.01, THREAD_PRIORITY),
+    (1.0001, 0), (2.0, 0), (50.0, 0), (0.0, 0)])
+def test_the_loop_is_real_time_only_while_it_sleeps_between_steps(rtf, priority) -> None:
+    assert loop_priority(THREAD_PRIORITY, rtf) == priority, (
+        f'at real_time_factor {rtf} the loop should run at SCHED_FIFO {priority} (0: normal): '
+        'real-time only while paced at real time or slower')
+    assert loop_priority(0, rtf) == 0, 'thread_priority 0 is normal scheduling at any factor'
+
+
+@pytest.mark.parametrize('bad', [-1, 100, 2.5])
+def test_a_thread_priority_outside_0_to_99_is_refused(bad) -> None:
+    with pytest.raises(ValueError, match=r'thread_priority must be a whole number 0\.\.99'):
+        loop_priority(bad, 1.0)

@@ -2,16 +2,16 @@
 
 :class:`StatePublishers` owns the sim node's publishers and sends, after each control step,
 ``/joint_states`` (every step), ``/hexapod/odom``, ``/hexapod/imu``, ``/hexapod/foot_contacts``
-(every ``odom_every`` steps) and then, every ``clock_every`` steps, the same joint states on
-``hexapod/joint_states_tick`` (for the gait, which needs them once per tick) and ``/clock``
-(last, so that a node woken by the clock finds the state of that time already sent), all
-stamped with the physics time; ``/diagnostics`` when asked; ``/robot_description`` (latched)
-once. The state messages go out serialized by :mod:`hexapod_ros.nodes.wire` (the messages
-rclpy would send, without its per-field conversion: that cost the sim ~0.3 ms of a core per
-tick). Where ``tf2_msgs`` is importable (a full ROS 2 install) ``odom`` -> ``base_link`` goes
-on ``tf`` with each odometry message (:mod:`hexapod_ros.interop.tf`; ``/tf`` in the root
-namespace, ``/NS/tf`` under one); where it is not (a pip install: it is not on PyPI) no TF is
-published and the node says so once.
+(every ``odom_every`` steps; the first two only while they have a subscriber) and then, every
+``clock_every`` steps, the same joint states on ``hexapod/joint_states_tick`` (for the gait,
+which needs them once per tick) and ``/clock`` (last, so that a node woken by the clock finds
+the state of that time already sent), all stamped with the physics time; ``/diagnostics``
+when asked; ``/robot_description`` (latched) once. The state messages go out serialized by
+:mod:`hexapod_ros.nodes.wire` (the messages rclpy would send, without its per-field
+conversion: that cost the sim ~0.3 ms of a core per tick). Where ``tf2_msgs`` is importable (a
+full ROS 2 install) ``odom`` -> ``base_link`` goes on ``tf`` with each odometry message
+(:mod:`hexapod_ros.interop.tf`; ``/tf`` in the root namespace, ``/NS/tf`` under one); where it
+is not (a pip install: it is not on PyPI) no TF is published and the node says so once.
 
 Frames: odometry ``odom`` -> ``base_link`` (twist in ``base_link``), the IMU in ``imu_link``
 (= ``base_link`` axes); quaternions (x, y, z, w) as ROS orders them.
@@ -88,6 +88,15 @@ def diagnostics(t: TimeMsg, message: str, warn: bool,
     return msg
 
 
+def _listened(pub) -> bool:
+    """Whether ``pub`` has a subscription now: ``/joint_states`` (300 a second) and
+    ``/hexapod/odom`` are sent only then. No node of the stack reads them once the joint
+    publisher's start-up ramp is done, and even unread each cost the sim ~20 us of a core in
+    the DDS write; a subscriber (``ros2 topic echo``, a recorder, Foxglove) gets them from its
+    match on, as it would anyway."""
+    return pub.get_subscription_count() > 0
+
+
 class StatePublishers:
     """The sim node's publishers (see the module docstring).
 
@@ -139,18 +148,23 @@ class StatePublishers:
         """The state after control step number ``steps`` of ``sim``, at sim time ``t_ns``
         [ns]."""
         t = wire.stamp_of_ns(t_ns)
-        js = self._js.encode(t, sim.joint_positions(), sim.joint_velocities(),
-                             sim.joint_efforts())
-        self._js_pub.publish(js)
+        tick = steps % self.clock_every == 0
+        every_step = _listened(self._js_pub)
+        if every_step or tick:
+            js = self._js.encode(t, sim.joint_positions(), sim.joint_velocities(),
+                                 sim.joint_efforts())
+            if every_step:
+                self._js_pub.publish(js)
         if steps % self.odom_every == 0:
             pose, twist = sim.base_pose(), sim.base_twist_body()
-            self._odom_pub.publish(self._odom.encode(t, *pose, *twist))
+            if _listened(self._odom_pub):
+                self._odom_pub.publish(self._odom.encode(t, *pose, *twist))
             if self.tf_pub is not None:
                 odom = odometry(stamp_ns(t_ns), *pose, *twist)
                 self.tf_pub.publish(tf.tf_message([tf.odom_transform(odom)]))
             self._imu_pub.publish(self._imu.encode(t, *sim.imu()))
             self._contact_pub.publish(self._contacts.encode(sim.foot_contacts()))
-        if steps % self.clock_every == 0:
+        if tick:
             self._tick_js_pub.publish(js)
             self._clock_pub.publish(self._clock.encode(t))
 
@@ -172,6 +186,7 @@ class StatePublishers:
             ('stalls', timing['stalls']),
             ('synced', timing['synced']),
             ('command_delay', timing['command_delay']),
+            ('thread_priority', timing.get('thread_priority', 0)),
             *((k, f'{v:.4f}') for k, v in timing.items() if k.endswith('_ms')),
             ('loop_period_samples', timing['loop_period_samples']),
             ('command_wait_samples', timing['command_wait_samples']),

@@ -23,7 +23,10 @@ commands come again. At start it waits at t = 0, sending the state of t = 0 and 
 every tick period, until the pipeline's first set is in (a companion and every command topic
 delivered; at most ``start_timeout`` wall seconds, then it free-runs).
 Pacing is from above, to wall time x ``real_time_factor`` (0: as fast as the
-commands come, lockstep only).
+commands come, lockstep only). Paced at real time or slower, the loop thread asks for the
+real-time priority ``thread_priority`` (``SCHED_FIFO``,
+:func:`hexapod_ros.sim.pacing.loop_priority`; refused without the privilege: a warning and
+normal scheduling).
 No timer drives the physics: the runner calls :meth:`SimNode.advance` between the executor's
 events (:mod:`hexapod_ros.nodes.runner`).
 
@@ -62,6 +65,7 @@ from hexapod_ros import names
 from hexapod_ros.core.joint_limits import COMMAND_SLACK
 from hexapod_ros.core.pid import PAPER_GAINS
 from hexapod_ros.core.robot_model import expand_xacro
+from hexapod_ros.nodes import realtime
 from hexapod_ros.nodes.params import ParameterGuard, ParamSpec, Value, declare
 from hexapod_ros.nodes.polled import PolledReaders
 from hexapod_ros.nodes.qos import STREAM
@@ -116,6 +120,10 @@ SPECS = (
     ParamSpec('command_delay', lockstep.COMMAND_DELAY, 'in lockstep, the commands of a tick '
               'act this many ticks later (1: the pipeline computes while the physics steps)',
               'ticks', 0, lockstep.MAX_COMMAND_DELAY),
+    ParamSpec('thread_priority', pacing.THREAD_PRIORITY, 'SCHED_FIFO priority of the loop '
+              'thread while paced at real time or slower (0: normal scheduling; needs '
+              'CAP_SYS_NICE or an rtprio limit, else a warning and normal scheduling)', '', 0,
+              pacing.MAX_THREAD_PRIORITY),
 )
 ACTUATOR_PARAMS = ('armature', 'joint_damping', 'joint_friction')
 #: How often the loop looks again for the values of a set whose companion came first [s]
@@ -168,6 +176,9 @@ class SimNode(Node):
                 self.get_logger().warning(problem)
         self.create_timer(1.0, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._priority = realtime.thread_priority()  # this thread's: the loop's
+        self._priority_refused = False
+        self._schedule()
         self.get_logger().info(
             f'MuJoCo {hm.n_substeps} x {hm.timestep * 1e3:.3f} ms substeps per '
             f'{hm.control_period * 1e3:.3f} ms control period; start pose {v["start_pose"]}; '
@@ -195,7 +206,28 @@ class SimNode(Node):
             self._loop.set_command_delay(int(v['command_delay']))
         if 'real_time_factor' in changed:
             self._loop.set_real_time_factor(float(v['real_time_factor']))
+        if changed.keys() & {'real_time_factor', 'thread_priority'}:
+            self._schedule()
         self._loop.stall_timeout = float(v['stall_timeout'])
+
+    def _schedule(self) -> None:
+        """The loop thread (this one: the runner spins the node and calls :meth:`advance` in
+        the thread that made it, parameter callbacks included) at the priority
+        :func:`~hexapod_ros.sim.pacing.loop_priority` gives for the parameters now."""
+        v = self._values
+        want = pacing.loop_priority(int(v['thread_priority']), float(v['real_time_factor']))
+        if want == self._priority:
+            return
+        problem = realtime.set_thread_priority(want)
+        if problem is None:
+            self._priority = want
+            self.get_logger().info(f'loop thread: SCHED_FIFO priority {want}' if want else
+                                   'loop thread: normal scheduling')
+        elif not self._priority_refused:  # once: the same refusal every time
+            self._priority_refused = True
+            self.get_logger().warning(
+                f'{problem}; the loop runs at normal priority (more period jitter: grant '
+                f'CAP_SYS_NICE or an rtprio limit, or set thread_priority 0 to silence this)')
 
     def _take_commands(self) -> None:
         """Every command value that came since the last call, topic by topic, in order: a
@@ -268,7 +300,8 @@ class SimNode(Node):
 
     def _publish_diagnostics(self) -> None:
         self._out.diagnostics(self._loop.time_ns, self._loop.steps, self._loop.resets,
-                              self.commands_received, self.bad_messages, self._loop.timing())
+                              self.commands_received, self.bad_messages,
+                              {**self._loop.timing(), 'thread_priority': self._priority})
 
     def close(self) -> None:
         if self._viewer is not None:
