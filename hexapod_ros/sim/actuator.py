@@ -171,7 +171,10 @@ def torque_bounds(
     """
     v = np.asarray(qdot, dtype=float)
     s = np.asarray(stall, dtype=float)
-    along = s * np.clip(1.0 - np.abs(v) / np.asarray(no_load, dtype=float), -1.0, 1.0)
+    # np.minimum / np.maximum: np.clip's Python wrapper costs more than the arithmetic here
+    # (4 times per control step); the same values, NaN included
+    along = s * np.minimum(np.maximum(1.0 - np.abs(v) / np.asarray(no_load, dtype=float), -1.0),
+                           1.0)
     upper = np.where(v > 0.0, along, s)
     lower = np.where(v < 0.0, -along, -s)
     return lower, upper
@@ -185,4 +188,4 @@ def torque_speed_limit(
     Vectorised over the joints; all arguments (n,) or scalars. Returns a new array [N m].
     """
     lower, upper = torque_bounds(qdot, stall, no_load)
-    return np.clip(np.asarray(tau, dtype=float), lower, upper)
+    return np.minimum(np.maximum(np.asarray(tau, dtype=float), lower), upper)

@@ -475,6 +475,9 @@ def stack_rows(fig, window: float) -> list[Row]:
     for label in ('p50', 'p99', 'max'):
         rows.append(Row(f'loop_jitter_{label}_ms', f'300 Hz loop jitter, {label}',
                         d[f'loop_jitter_{label}_ms'], 'ms', '|period - target|'))
+    rows.append(Row('loop_thread_priority', "sim loop thread's SCHED_FIFO priority",
+                    d['thread_priority'], '', 'thread_priority asked 50; 0: normal scheduling '
+                    '(not permitted)'))
     for label in ('p50', 'p99'):
         rows.append(Row(f'command_wait_{label}_ms', f'lockstep wait for commands, {label}',
                         d[f'command_wait_{label}_ms'], 'ms',
