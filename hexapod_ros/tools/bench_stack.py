@@ -201,7 +201,6 @@ def stack_at_real_time(cpu_window: float, latency_trials: int,
                                   'command_delay': command_delay}}
     with _stack(('clock',), name, overrides=overrides, single_process=single_process) as (
             stack, probe, diag):
-        watch = CommandWatch(probe)
         pids = {n: p.pid for n, p in stack.procs.items()}
         standing, wakeups = {}, {}
         if standing_window:
@@ -217,6 +216,10 @@ def stack_at_real_time(cpu_window: float, latency_trials: int,
         probe.set_or_raise(names.TELEOP_NODE, 'motion', 'idle')
         latency = []
         if latency_trials:
+            # Subscribed only now: during the CPU windows four more readers of the command
+            # topics would have cost the joint publisher (and this process, beside the stack
+            # on the same cores) a delivery each per tick.
+            watch = CommandWatch(probe)
             probe.wait_sim(2.0)
             latency = set_to_command_latency(probe, watch, latency_trials)
             probe.set_or_raise(names.TELEOP_NODE, 'body_pitch', 0.0)
