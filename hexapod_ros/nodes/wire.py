@@ -9,9 +9,11 @@ pipeline, much of it on the path from the sim's state to the next commands. Here
 of that path are written from a template (the constant fields, e.g. the 18 joint names, laid
 out once) with the changing numbers packed in, and read with ``numpy.frombuffer``; a
 publisher sends the bytes (``Publisher.publish(bytes)``) and a raw subscription or polled
-reader hands them over. The topics, types and bytes on the wire are the same as before:
-``test_wire.py`` checks every writer byte for byte against ``rclpy.serialization`` and every
-reader against it for random values, and every ROS 2 tool sees ordinary messages.
+reader hands them over. The topics, types and messages on the wire are the same as before:
+``test_wire.py`` checks that what every writer writes deserializes with ``rclpy.serialization``
+to the message rclpy would have sent (the bytes may differ only in padding, which Fast CDR
+leaves uninitialised), and every reader on rclpy-serialized messages, for random values; every
+ROS 2 tool sees ordinary messages.
 
 The format (XCDR1, ROS 2's default): a 4-byte encapsulation header (``00 01 00 00``: plain CDR,
 little endian), then the fields in order, each primitive aligned to its size counted from the
@@ -108,7 +110,6 @@ class _Writer:
         self._template = layout.template()
         self._stamp = None if stamp is None else _HEADER + stamp
         self._runs = [(_HEADER + at, count) for at, count in runs]
-        self.size = len(self._template)
 
     def _fill(self, stamp: Stamp | None, *values) -> bytes:
         buf = bytearray(self._template)
