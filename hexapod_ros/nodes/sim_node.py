@@ -12,7 +12,8 @@ substeps. Published, stamped with physics time (:mod:`hexapod_ros.nodes.sim_mess
 ``/hexapod/foot_contacts`` at ``odom_rate`` and then, at ``clock_rate``, the tick's joint states
 on ``/hexapod/joint_states_tick`` (for the gait) and ``/clock``,
 ``/robot_description`` (latched) and ``/diagnostics`` at 1 Hz (real-time factor, commands
-received and dropped, resets, ``stalls``, loop period and lockstep waits in ms).
+received and dropped, resets, ``stalls``, loop period and lockstep waits in ms, the loop
+thread's ``thread_priority``).
 
 Lockstep (``lockstep``, default on; :mod:`hexapod_ros.sim.lockstep`): after ``/clock(t)`` the
 sim steps on only once the 18 commands for ``t`` and the joint publisher's companion stamp on
