@@ -8,7 +8,8 @@ control period (``control_rate``, the paper's 300 Hz) the
 :class:`~hexapod_ros.sim.simulation.Simulation` computes one PID effort per joint (paper gains
 kp 50, ki 0.01, kd 1), clamped to the URDF effort limit, and holds it over the physics
 substeps. Published, stamped with physics time (:mod:`hexapod_ros.nodes.sim_messages`):
-``/joint_states`` every control step, ``/hexapod/odom``, ``/hexapod/imu``,
+``/joint_states`` every control step and ``/hexapod/odom`` (both while they have a
+subscriber), ``/hexapod/imu``,
 ``/hexapod/foot_contacts`` at ``odom_rate`` and then, at ``clock_rate``, the tick's joint states
 on ``/hexapod/joint_states_tick`` (for the gait) and ``/clock``,
 ``/robot_description`` (latched) and ``/diagnostics`` at 1 Hz (real-time factor, commands
