@@ -111,6 +111,9 @@ ROBOT_DESCRIPTION_TOPIC = 'robot_description'
 DIAGNOSTICS_TOPIC = 'diagnostics'
 IMU_TOPIC = 'hexapod/imu'
 FOOT_CONTACTS_TOPIC = 'hexapod/foot_contacts'
+#: The one dimension's label of the per-leg std_msgs/Float64MultiArray topics (foot contacts,
+#: ground estimates): size and stride NUM_LEGS, leg k at index k.
+LEG_DIMENSION = 'leg'
 
 # Internal topics between the nodes.
 #: geometry_msgs/PoseStamped: the commanded body pose (offset [m], attitude) from teleop.

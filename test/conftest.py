@@ -103,3 +103,13 @@ def set_ok(probe, node: str, name: str, value) -> None:
     """``ros2 param set /node name value`` through the probe, which must be accepted."""
     res = probe.set_param(node, name, value)
     assert res.successful, f'setting /{node} {name}={value!r} should be accepted: {res.reason}'
+
+
+def real_time_granted() -> bool:
+    """Whether this machine lets a process make a thread SCHED_FIFO (root, CAP_SYS_NICE or an
+    rtprio limit), tried in a child process."""
+    import subprocess
+    import sys
+
+    code = 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))'
+    return subprocess.run([sys.executable, '-c', code], capture_output=True).returncode == 0

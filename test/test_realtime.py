@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pytest
+from conftest import real_time_granted
 
 CHILD = """
 import os, threading
@@ -27,12 +28,7 @@ def _run(prefix: list[str]) -> list[str]:
     return out.stdout.split()
 
 
-def _granted() -> bool:
-    code = 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))'
-    return subprocess.run([sys.executable, '-c', code], capture_output=True).returncode == 0
-
-
-@pytest.mark.skipif(not _granted(), reason='this machine grants no real-time scheduling')
+@pytest.mark.skipif(not real_time_granted(), reason='this machine grants no real-time scheduling')
 def test_granted_the_caller_is_real_time_and_its_new_threads_are_not() -> None:
     problem, mine, new_thread, back, after = _run([])
     assert problem == 'None' and mine == '30', (
@@ -41,7 +37,7 @@ def test_granted_the_caller_is_real_time_and_its_new_threads_are_not() -> None:
     assert back == 'None' and after == '0', 'priority 0 should make it normal again'
 
 
-@pytest.mark.skipif(shutil.which('setpriv') is None or not _granted(),
+@pytest.mark.skipif(shutil.which('setpriv') is None or not real_time_granted(),
                     reason='needs setpriv and a process allowed to drop CAP_SYS_NICE')
 def test_refused_it_says_why_and_nothing_changes() -> None:
     words = _run(['setpriv', '--bounding-set', '-sys_nice', '--inh-caps', '-sys_nice'])

@@ -18,6 +18,7 @@ from contextlib import contextmanager
 
 import numpy as np
 import pytest
+from conftest import real_time_granted
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64, Header
 
@@ -121,23 +122,13 @@ def _policy(tid: int) -> tuple[int, int]:
             os.sched_getparam(tid).sched_priority)
 
 
-def _may_be_real_time() -> bool:
-    """Whether this machine lets a process make a thread SCHED_FIFO (root, CAP_SYS_NICE or an
-    rtprio limit), tried on a child process."""
-    import subprocess
-    import sys
-
-    code = 'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))'
-    return subprocess.run([sys.executable, '-c', code], capture_output=True).returncode == 0
-
-
 def test_the_loop_thread_is_real_time_while_paced_at_real_time() -> None:
     """thread_priority (default 50): the sim's loop thread (its main thread) is SCHED_FIFO while
     paced at real time, normal above it and at thread_priority 0; its DDS threads stay
     normal. Where the machine refuses real-time scheduling the sim says so and runs normally."""
     import os
 
-    allowed = _may_be_real_time()
+    allowed = real_time_granted()
     with sim_alone(lockstep=False, real_time_factor=1.0) as (stack, probe, diag):
         pid = stack.procs[names.SIM_NODE].pid  # the interpreter (the bootstrapper exec'd it)
         d = diag.wait_next(probe)

@@ -37,16 +37,13 @@ from hexapod_ros.nodes.qos import LATCHED, SIM_STATE_STREAM, STREAM
 from hexapod_ros.sim.simulation import Simulation
 
 IMU_FRAME = 'imu_link'
-#: The foot contacts' layout: one dimension, the legs.
-CONTACT_LABEL, CONTACT_STRIDE = 'leg', names.NUM_LEGS
 #: History depth of the ``tf`` publisher (tf2's transform broadcasters use 100).
 TF_DEPTH = 100
 
 
 def stamp_ns(t_ns: int) -> TimeMsg:
-    """The physics time ``t_ns`` [ns] as a ROS time stamp (the sim keeps time in integer
-    nanoseconds: no float rounding)."""
-    sec, nanosec = divmod(int(t_ns), 1_000_000_000)
+    """The physics time ``t_ns`` [ns] as a ROS time stamp (:func:`wire.stamp_of_ns`)."""
+    sec, nanosec = wire.stamp_of_ns(t_ns)
     return TimeMsg(sec=sec, nanosec=nanosec)
 
 
@@ -123,7 +120,7 @@ class StatePublishers:
         self._js = wire.JointStateWriter(names.JOINT_NAMES)
         self._odom = wire.OdometryWriter(names.ODOM_FRAME, names.BASE_LINK)
         self._imu = wire.ImuWriter(IMU_FRAME)
-        self._contacts = wire.Float64ArrayWriter(names.NUM_LEGS, CONTACT_LABEL, CONTACT_STRIDE)
+        self._contacts = wire.Float64ArrayWriter(names.NUM_LEGS, names.LEG_DIMENSION)
         self._clock = wire.StampWriter()
         #: The ``tf`` publisher, or None without ``tf2_msgs``.
         self.tf_pub = None

@@ -113,7 +113,7 @@ class GaitSensors:
         self._drop = drop
         self.sensing = FootSensing(kin)
         self._pub = node.create_publisher(Float64MultiArray, names.GROUND_TOPIC, STREAM)
-        self._ground = wire.Float64ArrayWriter(names.NUM_LEGS, 'leg')
+        self._ground = wire.Float64ArrayWriter(names.NUM_LEGS, names.LEG_DIMENSION)
         # The three streams are read once per tick, what came since the last, still serialized
         # (raw) until then: the readers are polled (PolledReaders), so their messages do not
         # wake the node (they come just before the /clock that drives the tick). Parsing 300

@@ -51,7 +51,8 @@ Stamp = tuple[int, int]
 
 
 def stamp_of_ns(t_ns: int) -> Stamp:
-    """``(sec, nanosec)`` of a time in integer nanoseconds."""
+    """``(sec, nanosec)`` of a time in integer nanoseconds (the sim keeps time in integer
+    nanoseconds: no float rounding)."""
     sec, nanosec = divmod(int(t_ns), 1_000_000_000)
     return sec, nanosec
 
@@ -173,12 +174,12 @@ class Float64ArrayWriter(_Writer):
     """``std_msgs/Float64MultiArray`` of ``count`` values with a one-dimension layout
     (``label``, size and stride ``count``, ``data_offset`` 0)."""
 
-    def __init__(self, count: int, label: str, stride: int | None = None) -> None:
+    def __init__(self, count: int, label: str) -> None:
         lay = _Layout()
         lay.u32(1)
         lay.string(label)
         lay.u32(count)
-        lay.u32(count if stride is None else stride)
+        lay.u32(count)  # stride
         lay.u32(0)  # data_offset
         super().__init__(lay, None, [(lay.double_seq(count), count)])
 
