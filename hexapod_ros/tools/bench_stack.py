@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 from hexapod_ros import names
 from hexapod_ros.sim import lockstep as lockstep_rules
+from hexapod_ros.sim import pacing
 from hexapod_ros.tools import reproduce
 from hexapod_ros.tools.benchmark import (
     DiagnosticsLog,
@@ -190,15 +191,18 @@ class StackFigures:
 def stack_at_real_time(cpu_window: float, latency_trials: int,
                        single_process: bool = False, lockstep: bool = True,
                        command_delay: int = lockstep_rules.COMMAND_DELAY,
-                       standing_window: float = 0.0) -> StackFigures:
+                       standing_window: float = 0.0,
+                       thread_priority: int = pacing.THREAD_PRIORITY) -> StackFigures:
     """All five nodes at real time (in their own processes, or in one; in lockstep or
-    free-running; with the sim's ``command_delay``): CPU while standing with the teleop idle
-    over ``standing_window`` s (0: not measured), then CPU and memory while walking forward,
+    free-running; with the sim's ``command_delay`` and ``thread_priority``): CPU while
+    standing with the teleop idle over ``standing_window`` s (0: not measured), then CPU and
+    memory while walking forward,
     the loop timing from the sim's diagnostics, then (idle) the parameter-to-command latency
     (``latency_trials`` 0: not measured)."""
     name = 'hexapod_benchmark_one' if single_process else 'hexapod_benchmark'
     overrides = {names.SIM_NODE: {'real_time_factor': 1.0, 'lockstep': lockstep,
-                                  'command_delay': command_delay}}
+                                  'command_delay': command_delay,
+                                  'thread_priority': thread_priority}}
     with _stack(('clock',), name, overrides=overrides, single_process=single_process) as (
             stack, probe, diag):
         pids = {n: p.pid for n, p in stack.procs.items()}
