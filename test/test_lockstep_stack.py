@@ -68,14 +68,15 @@ def test_start_up_does_not_deadlock(tmp_path):
         stack.stop()
 
 
-def test_with_a_command_delay_the_stack_reproduces_the_reference_with_it(tmp_path):
-    """``command_delay`` 1 (a tick's commands act from the next tick; the pipeline computes
-    while the physics steps): a fresh stack at the fastest setting reports the delay, stays in
-    step without a stall, and walks the reference that models the same delay to a millionth
-    of its distance (measured: 1e-15 m), where the undelayed reference lies 3e-5 to 3e-4
-    away (the delay itself, each set acting on its own tick, is held by test_lockstep)."""
+def test_without_the_command_delay_the_stack_reproduces_the_reference_without_it(tmp_path):
+    """``command_delay`` 0 (a tick's commands act from the tick itself; each tick waits for the
+    whole pipeline), the default's alternative: a fresh stack at the fastest setting reports
+    it, stays in step without a stall, and walks the reference that models no delay to a
+    millionth of its distance (measured: 1e-15 m), where the default, delayed reference lies
+    3e-5 to 3e-4 away (the delay itself, each set acting on its own tick, is held by
+    test_lockstep)."""
     init_ros()
-    overrides = {names.SIM_NODE: {'real_time_factor': 0.0, 'command_delay': 1}}
+    overrides = {names.SIM_NODE: {'real_time_factor': 0.0, 'command_delay': 0}}
     stack = Stack(nodes=ALL_NODES, log_dir=tmp_path, overrides=overrides)
     probe = Probe(topics=('odom', 'clock', 'joint_states', 'feet'), name='delay_probe')
     diag = DiagnosticsLog(probe)
@@ -84,17 +85,18 @@ def test_with_a_command_delay_the_stack_reproduces_the_reference_with_it(tmp_pat
         probe.wait_ready()
         status = diag.wait_until(probe, lambda v: v.get('synced') == 1, 90.0,
                                  'the sim to synchronise with the command stream')
-        assert status['command_delay'] == 1, f'the sim reports its delay: {status}'
+        assert status['command_delay'] == 0, f'the sim reports its delay: {status}'
         probe.wait_sim(2.0)
         comparison = reproduce.compare(probe, 'tripod', 'forward', WALK)
         assert not comparison.problems(), '; '.join(comparison.problems())
-        undelayed = reproduce.reference_for('tripod', 'forward', WALK, comparison.t_command)
+        delayed = reproduce.reference_for('tripod', 'forward', WALK, comparison.t_command,
+                                          command_delay=1)
         stack_d, ref_d = comparison.stack.distance, comparison.reference.distance
-        apart = abs(undelayed.distance - ref_d) / ref_d
+        apart = abs(delayed.distance - ref_d) / ref_d
         assert abs(stack_d - ref_d) / ref_d < 1e-6 < apart, (
-            f'with command_delay 1 the stack should walk the delayed reference to 1e-6, and '
-            f'the undelayed one lie further: {stack_d:.9f} m against {ref_d:.9f} m (the '
-            f'undelayed reference: {undelayed.distance:.9f} m, {apart:.1e} away)')
+            f'with command_delay 0 the stack should walk the undelayed reference to 1e-6, and '
+            f'the delayed one lie further: {stack_d:.9f} m against {ref_d:.9f} m (the '
+            f'delayed reference: {delayed.distance:.9f} m, {apart:.1e} away)')
         status = diag.wait_next(probe)
         assert status['stalls'] == 0 and status['synced'] == 1, f'in step, no stall: {status}'
         assert_alive(stack)

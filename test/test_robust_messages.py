@@ -516,21 +516,20 @@ def test_good_command_stream_resumes(rig):
 def test_diagnostics_report_the_loop_timing(rig):
     """The sim's /diagnostics carry the wall-clock period of its paced 300 Hz loop (at real time
     for this test: the module runs as fast as it can), its jitter and the lockstep waits. With
-    ``command_delay`` 1, so that the loop keeps its period where the pipeline takes longer than
-    a control period (on a slow machine each tick's first step waited 5 ms and the median
-    period fell to 1.1 ms as the others caught up)."""
+    the default ``command_delay`` 1 the loop keeps its period where the pipeline takes longer
+    than a control period (with 0, on a slow machine each tick's first step waited 5 ms and the
+    median period fell to 1.1 ms as the others caught up)."""
     probe = rig.probe
     fastest = probe.get_param(names.SIM_NODE, 'real_time_factor')
     res = probe.set_param(names.SIM_NODE, 'real_time_factor', 1.0)
     assert res.successful, f'real_time_factor 1 should be accepted: {res.reason}'
-    probe.set_or_raise(names.SIM_NODE, 'command_delay', 1)
+    assert probe.get_param(names.SIM_NODE, 'command_delay') == 1, 'the default delay, 1'
     try:
         probe.wait_sim(1.0)  # 300 paced steps (a new factor starts new figures)
         rig.diag.wait_next(probe)
         d = rig.diag.wait_next(probe)
     finally:
         probe.set_param(names.SIM_NODE, 'real_time_factor', fastest)
-        probe.set_param(names.SIM_NODE, 'command_delay', 0)
     keys = (
         'loop_period_target_ms',
         'loop_period_p50_ms',

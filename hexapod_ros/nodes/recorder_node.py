@@ -22,10 +22,13 @@ Time stamps (``stamps``):
 
 - ``sim`` (default): sim time. A message that starts with a header or a time (JointState,
   Odometry, Imu, DiagnosticArray, PoseStamped, PoseArray, Clock) is stamped with that stamp (the
-  physics time at full resolution); any other message (the Float64 commands, Twist, String) with
-  the newest sim time seen on any recorded topic. ``ros2 bag play --clock`` then publishes a
-  ``/clock`` that agrees with the recorded stamps, so nodes on ``use_sim_time`` see the recorded
-  time line (play without ``--clock`` replays the recorded ``/clock`` itself; do not use both).
+  physics time at full resolution); the sim's foot contacts (``names.STATE_UNSTAMPED_TOPICS``:
+  sent with the state of their step) with the newest of those stamps; any other message (the
+  Float64 commands, Twist, String) with the newest ``/clock`` tick, the tick the pipeline
+  answers (the newest stamp while no ``/clock`` is recorded). ``ros2 bag play --clock`` then
+  publishes a ``/clock`` that agrees with the recorded stamps, so nodes on ``use_sim_time`` see
+  the recorded time line (play without ``--clock`` replays the recorded ``/clock`` itself; do
+  not use both).
   Messages that arrive before any sim time is known are held and written with the first one.
 - ``receive``: the node clock at arrival, as ``ros2 bag record`` (wall time, or ``/clock``
   with ``use_sim_time``).
@@ -79,8 +82,8 @@ SPECS = (
               'hexapod_YYYY_MM_DD-HH_MM_SS in the working directory', read_only=True),
     ParamSpec('topics', '', 'topics to record, separated by spaces or commas (relative names '
               'follow the node namespace); empty: the default set', read_only=True),
-    ParamSpec('stamps', 'sim', 'message time stamps: sim (header stamp or newest sim time) '
-              'or receive (node clock at arrival)', choices=STAMP_SOURCES, read_only=True),
+    ParamSpec('stamps', 'sim', 'message time stamps: sim (header stamp, else the newest /clock '
+              'tick) or receive (node clock at arrival)', choices=STAMP_SOURCES, read_only=True),
 )
 
 
@@ -114,7 +117,11 @@ class RecorderNode(Node):
         self.bag = BagRecorder(path, custom_data={'hexapod_ros.stamps': self._stamps})
         self._subs: dict[str, object] = {}
         self._has_stamp: dict[str, bool] = {}
-        self._latest_sim_ns: int | None = None
+        self._latest_sim_ns: int | None = None  # the newest stamp of any message [ns]
+        self._latest_tick_ns: int | None = None  # the newest /clock tick [ns]
+        self._clock_topic = self.resolve_topic_name(names.CLOCK_TOPIC)
+        self._state_unstamped = {self.resolve_topic_name(t)
+                                 for t in names.STATE_UNSTAMPED_TOPICS}
         self._pending: list[tuple[str, bytes, int]] = []
         self.received = 0  # messages taken from DDS (drain progress)
         self.get_logger().info(
@@ -175,8 +182,13 @@ class RecorderNode(Node):
         if stamp is not None:
             if self._latest_sim_ns is None or stamp > self._latest_sim_ns:
                 self._latest_sim_ns = stamp
-        else:
+            if topic == self._clock_topic and (self._latest_tick_ns is None
+                                               or stamp > self._latest_tick_ns):
+                self._latest_tick_ns = stamp
+        elif self._latest_tick_ns is None or topic in self._state_unstamped:
             stamp = self._latest_sim_ns
+        else:
+            stamp = self._latest_tick_ns
         if stamp is None:
             self._pending.append((topic, data, time.time_ns()))
             return

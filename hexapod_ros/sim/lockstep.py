@@ -17,10 +17,14 @@ companion stamp ``t`` on ``hexapod/command_sync``. The commands arrive as sets
 In lockstep the loop steps the physics from ``t`` to the next tick only once the set for
 ``t - command_delay`` ticks is complete, and those values are the PID's targets over the tick:
 
-- ``command_delay`` 0 (the default): the commands computed from the state of ``t`` act from
-  ``t``, as if the pipeline took no time; each tick waits for the whole pipeline;
-- ``command_delay`` 1: they act from the next tick (a 10 ms sensing-to-actuation delay, as a
-  controller that writes its command at the start of the next cycle has). The pipeline then
+- ``command_delay`` 0: the commands computed from the state of ``t`` act from ``t``, as if the
+  pipeline took no time (as a controller run inside the physics step, Gazebo's ros2_control
+  plugin, does); each tick waits for the whole pipeline, ~3 - 4 ms through three Python
+  processes, longer than one 3.3 ms control step, so at real time the first step of every
+  tick is late by that much;
+- ``command_delay`` 1 (the default): they act from the next tick (a 10 ms
+  sensing-to-actuation delay, as a controller that writes its command at the start of the
+  next cycle has: a servo bus read, computed on and written once per cycle). The pipeline then
   computes the commands of ``t`` while the physics steps from ``t``: the tick waits only when
   the pipeline takes longer than the physics, so the loop keeps its period and reaches a
   higher real-time factor. Deterministic all the same: a set acts on its own tick, however
@@ -96,8 +100,11 @@ START_TIMEOUT = 30.0
 #: (the IK's IMU, the gait's contacts) that matches after the first answer must still see
 #: t = 0, or the run starts differently.
 START_SETTLE = 1.0
-#: Default modelled command delay [ticks]: 0, the commands of ``t`` act from ``t``.
-COMMAND_DELAY = 0
+#: Default modelled command delay [ticks]: 1, the commands of ``t`` act from the next tick, as
+#: on a robot whose controller writes the commands it computed from a cycle's readings at the
+#: start of the next cycle. It keeps the loop's period (the pipeline computes while the physics
+#: steps) and moves the walk's figures by less than 0.1 % (see the module docstring).
+COMMAND_DELAY = 1
 #: Longest modelled command delay [ticks] (with 2 the pipeline would compute the commands of
 #: ``t`` while the state of ``t + 1`` is out: which one it read would depend on the timing).
 MAX_COMMAND_DELAY = 1

@@ -373,18 +373,22 @@ def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
     rows.append(Row('free_running_jitter_p99_ms', '300 Hz loop jitter p99, free-running',
                     free.diagnostics['loop_jitter_p99_ms'], 'ms',
                     'lockstep false: the steps wait for no command'))
-    log('benchmark: the stack at real time with command_delay 1 ...')
-    delayed = bs.stack_at_real_time(window, 0, command_delay=1).diagnostics
-    how = 'lockstep, command_delay 1: the commands of a tick act from the next'
+    log('benchmark: the stack at real time with command_delay 0 ...')
+    undelayed = bs.stack_at_real_time(window, 0, command_delay=0).diagnostics
+    how = ("lockstep, command_delay 0: a tick's commands act from the tick itself, so its "
+           'first step waits for the pipeline')
     rows += [
-        Row('delay_stack_rtf', 'achieved real-time factor, command_delay 1 (asked 1)',
-            delayed['achieved_real_time_factor'], 'x', how),
-        Row('delay_jitter_p50_ms', '300 Hz loop jitter p50, command_delay 1',
-            delayed['loop_jitter_p50_ms'], 'ms', '|period - target|'),
-        Row('delay_jitter_p99_ms', '300 Hz loop jitter p99, command_delay 1',
-            delayed['loop_jitter_p99_ms'], 'ms', '|period - target|'),
-        Row('delay_command_wait_p99_ms', 'lockstep wait for commands p99, command_delay 1',
-            delayed['command_wait_p99_ms'], 'ms', 'state published -> the set before it in'),
+        Row('nodelay_stack_rtf', 'achieved real-time factor, command_delay 0 (asked 1)',
+            undelayed['achieved_real_time_factor'], 'x', how),
+        Row('nodelay_jitter_p50_ms', '300 Hz loop jitter p50, command_delay 0',
+            undelayed['loop_jitter_p50_ms'], 'ms', '|period - target|'),
+        Row('nodelay_jitter_p99_ms', '300 Hz loop jitter p99, command_delay 0',
+            undelayed['loop_jitter_p99_ms'], 'ms', '|period - target|'),
+        Row('nodelay_command_wait_p50_ms', 'lockstep wait for commands p50, command_delay 0',
+            undelayed['command_wait_p50_ms'], 'ms',
+            "clock published -> the tick's 18 commands + companion in (the pipeline's latency)"),
+        Row('nodelay_command_wait_p99_ms', 'lockstep wait for commands p99, command_delay 0',
+            undelayed['command_wait_p99_ms'], 'ms', 'as above'),
     ]
     log('benchmark: the stack in one process at real time ...')
     one = bs.stack_at_real_time(window, 0, single_process=True)
@@ -405,12 +409,12 @@ def run(quick: bool = False, log: Callable[[str], None] = print) -> list[Row]:
             'x', 'as above'),
         *comparison_rows('reference', 'lockstep, fastest', comparison),
     ]
-    log('benchmark: the fastest lockstep walk with command_delay 1 ...')
-    comparison, fastest = bs.fastest_walk(command_delay=1)
+    log('benchmark: the fastest lockstep walk with command_delay 0 ...')
+    comparison, fastest = bs.fastest_walk(command_delay=0)
     rows += [
-        Row('delay_max_rtf', 'highest real-time factor, stack in lockstep, command_delay 1',
+        Row('nodelay_max_rtf', 'highest real-time factor, stack in lockstep, command_delay 0',
             fastest, 'x', 'asked 0; tripod walking; median of /diagnostics readings'),
-        *comparison_rows('delay_reference', 'command_delay 1, fastest', comparison)[1:],
+        *comparison_rows('nodelay_reference', 'command_delay 0, fastest', comparison)[1:],
     ]
     for lockstep in (True, False):
         mode = 'lockstep' if lockstep else 'free-running'
@@ -481,7 +485,7 @@ def stack_rows(fig, window: float) -> list[Row]:
     for label in ('p50', 'p99'):
         rows.append(Row(f'command_wait_{label}_ms', f'lockstep wait for commands, {label}',
                         d[f'command_wait_{label}_ms'], 'ms',
-                        'clock published -> 18 commands + companion in'))
+                        'the step that needs a set of commands -> the set in (0: it was in)'))
     lat = [x * 1e3 for x in fig.latency_s]
     rows.append(Row('param_to_command_ms', 'latency: set body_pitch -> first changed command',
                     statistics.median(lat), 'ms',

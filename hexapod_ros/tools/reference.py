@@ -362,7 +362,7 @@ def run_reference(
     :param terrain: the course on the floor (:class:`hexapod_ros.sim.terrain.Terrain` or its
         kind, as the sim node's ``terrain``); ``None``: the flat floor.
     :param command_delay: ticks before a tick's commands act, as the sim node's
-        ``command_delay`` (default its default, 0).
+        ``command_delay`` (default its default, 1).
     :param keep_trace: also return the recorded series.
     :raises ValueError: an unknown gait or motion, or rates that do not divide.
     :raises SimulationDiverged: the physics diverged.

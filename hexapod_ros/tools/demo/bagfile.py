@@ -173,8 +173,9 @@ def wall_sim_map(js: list[Received]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def log_times(items: list[Received], first_ns: int) -> np.ndarray:
-    """Log times [ns of sim time] of unstamped messages: the newest sim stamp received before
-    each, never before ``first_ns`` (the first joint state's stamp)."""
+    """Log times [ns of sim time] of unstamped messages: the sim time each was logged at on
+    arrival (:data:`~hexapod_ros.tools.demo.recording.Received`), never before ``first_ns``
+    (the first joint state's stamp)."""
     return np.maximum(np.array([t for _, t, _ in items], np.int64), first_ns)
 
 

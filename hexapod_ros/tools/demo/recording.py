@@ -73,9 +73,11 @@ def base_height(odom_data: bytes) -> float:
     return float(deserialize_message(odom_data, Odometry).pose.pose.position.z)
 
 
-#: One received message: CDR bytes; the newest sim stamp [ns] the observer had received when
-#: it arrived (on :data:`SIM_STREAMS`, including this message; 0 before the first); the
-#: observer's wall clock at its arrival [ns] (``time.time_ns()``).
+#: One received message: CDR bytes; the sim time [ns] it is logged at: for a message of
+#: :data:`SIM_STREAMS` and of ``names.STATE_UNSTAMPED_TOPICS`` the newest sim stamp the observer
+#: had received on :data:`SIM_STREAMS` (including this message), for any other the newest
+#: ``/clock`` tick (0 before the first); the observer's wall clock at its arrival [ns]
+#: (``time.time_ns()``).
 Received = tuple[bytes, int, int]
 
 
@@ -86,7 +88,9 @@ def make_probe():
     ``probe.received[topic]`` (absolute names) lists every message of :data:`RECORDED` as
     :data:`Received`, in arrival order; nothing is deserialized while the stack runs (two
     cores are busy enough) except the stamps of the sim's streams (8 bytes each: the newest is
-    ``probe.sim_time`` [s], for the waits and for the unstamped messages) and the gait's
+    ``probe.sim_time`` [s], for the waits and for the sim's unstamped foot contacts; the
+    newest ``/clock`` is the time of the other unstamped messages, the pipeline's answers to
+    the tick: ``names.STATE_UNSTAMPED_TOPICS``) and the gait's
     latched limits (``probe.max_twist``). ``probe.offered_qos()`` gives each topic's
     publisher QoS profiles for the bag.
     """
@@ -104,6 +108,8 @@ def make_probe():
         durability=DurabilityPolicy.TRANSIENT_LOCAL,
     )
     sim_streams = frozenset(absolute(t) for t in SIM_STREAMS)
+    clock_topic = absolute(names.CLOCK_TOPIC)
+    state_unstamped = frozenset(absolute(t) for t in names.STATE_UNSTAMPED_TOPICS)
     max_topic = absolute(names.MAX_VELOCITY_TOPIC)
     clock = time.time_ns
 
@@ -114,17 +120,18 @@ def make_probe():
             self.types: dict[str, str] = {}
             self.max_twist: tuple[float, float, float] | None = None
             self.sim_ns = 0  # the newest sim stamp received [ns]
+            self.tick_ns = 0  # the newest /clock tick received [ns]
             for rel, type_name in RECORDED:
                 topic = absolute(rel)
                 items: list[Received] = []
                 self.received[topic] = items
                 self.types[topic] = type_name
                 if topic in sim_streams:
-                    callback = self._stamped(items)
+                    callback = self._stamped(items, topic == clock_topic)
                 elif topic == max_topic:
                     callback = self._limits(items)
                 else:
-                    callback = self._unstamped(items)
+                    callback = self._unstamped(items, topic in state_unstamped)
                 self.create_subscription(
                     message_class(type_name),
                     topic,
@@ -134,7 +141,7 @@ def make_probe():
                 )
             self._twist_cls = message_class('geometry_msgs/msg/Twist')
 
-        def _stamped(self, items: list[Received]):
+        def _stamped(self, items: list[Received], tick: bool):
             append = items.append
 
             def on_message(data: bytes) -> None:
@@ -142,17 +149,21 @@ def make_probe():
                 if t > self.sim_ns:
                     self.sim_ns = t
                     self.sim_time = t * 1e-9
+                if tick and t > self.tick_ns:
+                    self.tick_ns = t
                 append((data, self.sim_ns, clock()))
 
             return on_message
 
-        def _unstamped(self, items: list[Received]):
+        def _unstamped(self, items: list[Received], state: bool):
             append = items.append
-            return lambda data: append((data, self.sim_ns, clock()))
+            if state:
+                return lambda data: append((data, self.sim_ns, clock()))
+            return lambda data: append((data, self.tick_ns, clock()))
 
         def _limits(self, items: list[Received]):
             def on_message(data: bytes) -> None:
-                items.append((data, self.sim_ns, clock()))
+                items.append((data, self.tick_ns, clock()))
                 m = deserialize_message(data, self._twist_cls)
                 self.max_twist = (m.linear.x, m.linear.y, m.angular.z)
 
