@@ -16,10 +16,12 @@ on ``/hexapod/joint_states_tick`` (for the gait) and ``/clock``,
 received and dropped, resets, ``stalls``, loop period and lockstep waits in ms, the loop
 thread's ``thread_priority``).
 
-Lockstep (``lockstep``, default on; :mod:`hexapod_ros.sim.lockstep`): after ``/clock(t)`` the
-sim steps on only once the 18 commands for ``t`` and the joint publisher's companion stamp on
-``hexapod/command_sync`` have arrived (``command_delay`` 1: the commands for the tick
-before, those for ``t`` acting from the next tick); after ``stall_timeout`` wall seconds
+Lockstep (``lockstep``, default on; :mod:`hexapod_ros.sim.lockstep`): the sim steps from
+``t`` only once the 18 commands and the joint publisher's companion stamp on
+``hexapod/command_sync`` for the tick before have arrived (``command_delay`` 1, the default:
+the commands computed from the state of ``t`` act from the next tick, and the sim publishes
+the state of ``t + 1`` only once they are in; 0: those for ``t`` itself, each tick waiting for
+the whole pipeline); after ``stall_timeout`` wall seconds
 without them (a node died) it counts a stall and free-runs on the last targets until
 commands come again. At start it waits at t = 0, sending the state of t = 0 and ``/clock(0)``
 every tick period, until the pipeline's first set is in (a companion and every command topic
