@@ -52,7 +52,7 @@ def test_each_gait_walks_and_keeps_the_support_pattern_the_core_predicts(stack, 
     """Each gait, 8 s forward in lockstep, reproduces the core-only reference run of it
     (distance within 1 %, heading within 0.5 deg, apex within 1 mm): the tripod at the default
     cycle, the ripple and the wave at 1.5 s (at 1 s their speed-limited walk is ill-conditioned:
-    the reference itself moves 1.3 % / 0.9 % when it starts 10 ms later; see
+    the reference itself moves up to 1.8 % when it starts 10 - 250 ms later; see
     :data:`hexapod_ros.tools.reproduce.REPRODUCIBLE_CYCLE_TIME`),
     and its support pattern measured from the sim's contact forces (``floor(6 x duty)`` feet
     down: tripod 3, ripple 4, wave 5) holds in the share of samples the reference measures,
