@@ -76,8 +76,10 @@ def main(argv: list[str] | None = None) -> int:
                          capture_output=True, text=True).stdout.strip()
     head = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], cwd=ROOT, check=True,
                           capture_output=True, text=True).stdout.strip()
-    dirty = subprocess.run(['git', 'status', '--porcelain', '--untracked-files=no'], cwd=ROOT,
-                           check=True, capture_output=True, text=True).stdout.strip()
+    # Changes to the code only (docs, such as the table this writes, do not count).
+    dirty = subprocess.run(['git', 'status', '--porcelain', '--untracked-files=no', '--',
+                            'hexapod_ros'], cwd=ROOT, check=True, capture_output=True,
+                           text=True).stdout.strip()
     this = f'{head}{" + changes" if dirty else ""}'
     rows, ratios = [], []
     with tempfile.TemporaryDirectory(prefix='hexapod_old_') as tmp:
