@@ -260,14 +260,23 @@ def test_stamps_are_sim_time(bag):
             assert t == stamp, f'{topic}: log time {t} should be the header stamp {stamp}'
     clock = [m.clock.sec * 10**9 + m.clock.nanosec for _, m in msgs['/clock']]
     assert [t for t, _ in msgs['/clock']] == clock, '/clock is stamped with its own time'
-    # unstamped commands get the newest sim time seen: on the stamped streams' time line
-    stamped = np.array([t for entries in msgs.values() for t, m in entries
-                        if hasattr(m, 'header') or hasattr(m, 'clock')])
+    # Unstamped commands get the newest /clock tick: the tick they answer (with the sim's
+    # default command_delay 1 the joint states of the steps after it are already out).
     cmd = np.array([t for t, _ in msgs['/hexapod/joint0_1_position_controller/command']])
     assert np.all(np.diff(cmd) >= 0), 'command stamps must not go back in time'
-    assert stamped.min() <= cmd.min() and cmd.max() <= stamped.max(), (
-        f'command stamps {cmd.min()}..{cmd.max()} ns must lie on the sim time line '
-        f'{stamped.min()}..{stamped.max()} ns of the stamped streams')
+    ticks = set(clock)
+    off = [int(t) for t in cmd if t not in ticks]
+    assert cmd.size > 100 and not off, (
+        f'{len(off)} of {cmd.size} commands logged off a /clock tick (first {off[:3]} ns): '
+        'the commands of tick t should be logged at t')
+    # The sim's unstamped foot contacts get the newest state stamp: that of the odometry they
+    # go out with (a later step's joint states may rarely come first).
+    odom = {t for t, _ in msgs['/hexapod/odom']}
+    contacts = [t for t, _ in msgs['/hexapod/foot_contacts']]
+    off = [t for t in contacts if t not in odom]
+    assert len(contacts) > 100 and len(off) <= 0.01 * len(contacts), (
+        f'{len(off)} of {len(contacts)} foot contacts logged off an odometry stamp (first '
+        f'{off[:3]} ns): they should be logged at the state they were sent with')
 
 
 def test_joint_states_equal_what_a_live_subscriber_received(bag):
