@@ -88,9 +88,9 @@ def make_probe():
     ``probe.received[topic]`` (absolute names) lists every message of :data:`RECORDED` as
     :data:`Received`, in arrival order; nothing is deserialized while the stack runs (two
     cores are busy enough) except the stamps of the sim's streams (8 bytes each: the newest is
-    ``probe.sim_time`` [s], for the waits and for the sim's unstamped foot contacts; the
-    newest ``/clock`` is the time of the other unstamped messages, the pipeline's answers to
-    the tick: ``names.STATE_UNSTAMPED_TOPICS``) and the gait's
+    ``probe.sim_time`` [s], for the waits and for the sim's unstamped streams,
+    ``names.STATE_UNSTAMPED_TOPICS``; the newest ``/clock`` is the time of the other unstamped
+    messages, the pipeline's answers to that tick) and the gait's
     latched limits (``probe.max_twist``). ``probe.offered_qos()`` gives each topic's
     publisher QoS profiles for the bag.
     """
