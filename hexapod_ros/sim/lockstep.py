@@ -19,7 +19,7 @@ In lockstep the loop steps the physics from ``t`` to the next tick only once the
 
 - ``command_delay`` 0: the commands computed from the state of ``t`` act from ``t``, as if the
   pipeline took no time (as a controller run inside the physics step, Gazebo's ros2_control
-  plugin, does); each tick waits for the whole pipeline, ~3 - 4 ms through three Python
+  plugin, does); each tick waits for the whole pipeline, ~3 - 5 ms through three Python
   processes, longer than one 3.3 ms control step, so at real time the first step of every
   tick is late by that much;
 - ``command_delay`` 1 (the default): they act from the next tick (a 10 ms
