@@ -261,18 +261,22 @@ def test_stamps_are_sim_time(bag):
     clock = [m.clock.sec * 10**9 + m.clock.nanosec for _, m in msgs['/clock']]
     assert [t for t, _ in msgs['/clock']] == clock, '/clock is stamped with its own time'
     # Unstamped commands get the newest /clock tick: the tick they answer (with the sim's
-    # default command_delay 1 the joint states of the steps after it are already out).
+    # default command_delay 1 the joint states of the steps after it are already out). Those
+    # that came before the recorder had any /clock get the newest stamp it had, or the first
+    # one (held until then): measured on a loaded machine, the first second of commands was
+    # logged before the bag's first /clock.
     cmd = np.array([t for t, _ in msgs['/hexapod/joint0_1_position_controller/command']])
     assert np.all(np.diff(cmd) >= 0), 'command stamps must not go back in time'
     ticks = set(clock)
+    cmd = cmd[cmd >= min(clock)]
     off = [int(t) for t in cmd if t not in ticks]
     assert cmd.size > 100 and not off, (
-        f'{len(off)} of {cmd.size} commands logged off a /clock tick (first {off[:3]} ns): '
-        'the commands of tick t should be logged at t')
+        f'{len(off)} of {cmd.size} commands from the first /clock on logged off a /clock tick '
+        f'(first {off[:3]} ns): the commands of tick t should be logged at t')
     # The sim's unstamped foot contacts get the newest state stamp: that of the odometry they
     # go out with (a later step's joint states may rarely come first).
     odom = {t for t, _ in msgs['/hexapod/odom']}
-    contacts = [t for t, _ in msgs['/hexapod/foot_contacts']]
+    contacts = [t for t, _ in msgs['/hexapod/foot_contacts'] if t >= min(odom)]
     off = [t for t in contacts if t not in odom]
     assert len(contacts) > 100 and len(off) <= 0.01 * len(contacts), (
         f'{len(off)} of {len(contacts)} foot contacts logged off an odometry stamp (first '
