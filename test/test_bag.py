@@ -21,6 +21,7 @@ from std_msgs.msg import Float64, String
 from hexapod_ros.interop.bag import (
     BagError,
     BagRecorder,
+    SimLogTime,
     cdr_stamp_ns,
     offered_qos,
     offered_qos_of,
@@ -244,3 +245,22 @@ def test_compressed_bag_reads_back_with_both_readers(tmp_path):
         'compression inside the MCAP file is not rosbag2 file or message compression')
     with Reader(path) as r:
         assert sum(1 for _ in r.messages()) == 200
+
+
+def test_unstamped_messages_are_logged_at_the_newest_tick_or_their_state() -> None:
+    """The pipeline's answer to a tick at that tick, the sim's unstamped streams at the newest
+    state stamp, the newest stamp before any tick, nothing before any stamp."""
+    log = SimLogTime('/clock', ['/hexapod/foot_contacts'])
+    cmd, contacts = '/hexapod/joint0_1_position_controller/command', '/hexapod/foot_contacts'
+    assert log.unstamped(cmd) is None and log.unstamped(contacts) is None, 'no time yet'
+    log.stamped('/joint_states', 3_333_333)
+    assert log.unstamped(cmd) == 3_333_333, 'before any /clock: the newest stamp'
+    log.stamped('/hexapod/odom', 10_000_000)
+    log.stamped('/clock', 10_000_000)
+    log.stamped('/joint_states', 13_333_333)  # a step after the tick, stepped meanwhile
+    log.stamped('/joint_states', 16_666_667)
+    assert log.unstamped(cmd) == 10_000_000, (
+        f'a command that comes after two later steps answers tick 10 ms, got {log.unstamped(cmd)}')
+    assert log.unstamped(contacts) == 16_666_667, 'the foot contacts: the newest state stamp'
+    log.stamped('/clock', 5_000_000)  # an older tick (DDS order across topics) moves nothing
+    assert log.unstamped(cmd) == 10_000_000 and log.newest == 16_666_667

@@ -22,7 +22,7 @@ import functools
 import os
 import struct
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -106,6 +106,40 @@ def cdr_stamp_ns(data: bytes | memoryview) -> int | None:
     if sec == 0 and nanosec == 0:
         return None
     return sec * 1_000_000_000 + nanosec
+
+
+class SimLogTime:
+    """The sim time [ns] a recorder logs each message of a simulated run at.
+
+    - A message that starts with a stamp (:func:`cdr_stamp_ns`): that stamp.
+    - The sim's unstamped streams (``state_topics``, ``names.STATE_UNSTAMPED_TOPICS``: they go
+      out with the state of their step): the newest stamp received.
+    - Any other unstamped message (the 18 commands, ``cmd_vel``): the newest ``clock_topic``
+      tick, the tick the pipeline answers (its answer to tick t comes after ``/clock(t)`` and
+      before ``/clock(t + 1)``, where with the sim's ``command_delay`` the joint states of the
+      steps after t are already out); the newest stamp while no tick has come.
+
+    Both are None until the first stamp. Topic names as the subscriptions resolve them.
+    """
+
+    def __init__(self, clock_topic: str, state_topics: Iterable[str]) -> None:
+        self._clock_topic = clock_topic
+        self._state_topics = frozenset(state_topics)
+        self.newest: int | None = None  # the newest stamp of any message [ns]
+        self.tick: int | None = None  # the newest tick [ns]
+
+    def stamped(self, topic: str, stamp: int) -> None:
+        """A message of ``topic`` stamped ``stamp`` [ns] (it is logged at that stamp)."""
+        if self.newest is None or stamp > self.newest:
+            self.newest = stamp
+        if topic == self._clock_topic and (self.tick is None or stamp > self.tick):
+            self.tick = stamp
+
+    def unstamped(self, topic: str) -> int | None:
+        """The time [ns] an unstamped message of ``topic`` is logged at (None: no time yet)."""
+        if self.tick is None or topic in self._state_topics:
+            return self.newest
+        return self.tick
 
 
 def _share_dirs() -> list[Path]:

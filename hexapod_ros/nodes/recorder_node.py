@@ -25,7 +25,8 @@ Time stamps (``stamps``):
   physics time at full resolution); the sim's foot contacts (``names.STATE_UNSTAMPED_TOPICS``:
   sent with the state of their step) with the newest of those stamps; any other message (the
   Float64 commands, Twist, String) with the newest ``/clock`` tick, the tick the pipeline
-  answers (the newest stamp while no ``/clock`` is recorded). ``ros2 bag play --clock`` then
+  answers (the newest stamp while no ``/clock`` is recorded;
+  :class:`~hexapod_ros.interop.bag.SimLogTime`). ``ros2 bag play --clock`` then
   publishes a ``/clock`` that agrees with the recorded stamps, so nodes on ``use_sim_time`` see
   the recorded time line (play without ``--clock`` replays the recorded ``/clock`` itself; do
   not use both).
@@ -51,7 +52,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from hexapod_ros import names
-from hexapod_ros.interop.bag import BagRecorder, cdr_stamp_ns, offered_qos_of
+from hexapod_ros.interop.bag import BagRecorder, SimLogTime, cdr_stamp_ns, offered_qos_of
 from hexapod_ros.nodes.params import ParamSpec, declare
 from hexapod_ros.nodes.runner import run
 
@@ -117,11 +118,9 @@ class RecorderNode(Node):
         self.bag = BagRecorder(path, custom_data={'hexapod_ros.stamps': self._stamps})
         self._subs: dict[str, object] = {}
         self._has_stamp: dict[str, bool] = {}
-        self._latest_sim_ns: int | None = None  # the newest stamp of any message [ns]
-        self._latest_tick_ns: int | None = None  # the newest /clock tick [ns]
-        self._clock_topic = self.resolve_topic_name(names.CLOCK_TOPIC)
-        self._state_unstamped = {self.resolve_topic_name(t)
-                                 for t in names.STATE_UNSTAMPED_TOPICS}
+        self._log_time = SimLogTime(
+            self.resolve_topic_name(names.CLOCK_TOPIC),
+            (self.resolve_topic_name(t) for t in names.STATE_UNSTAMPED_TOPICS))
         self._pending: list[tuple[str, bytes, int]] = []
         self.received = 0  # messages taken from DDS (drain progress)
         self.get_logger().info(
@@ -180,15 +179,9 @@ class RecorderNode(Node):
             return
         stamp = cdr_stamp_ns(data) if self._has_stamp[topic] else None
         if stamp is not None:
-            if self._latest_sim_ns is None or stamp > self._latest_sim_ns:
-                self._latest_sim_ns = stamp
-            if topic == self._clock_topic and (self._latest_tick_ns is None
-                                               or stamp > self._latest_tick_ns):
-                self._latest_tick_ns = stamp
-        elif self._latest_tick_ns is None or topic in self._state_unstamped:
-            stamp = self._latest_sim_ns
+            self._log_time.stamped(topic, stamp)
         else:
-            stamp = self._latest_tick_ns
+            stamp = self._log_time.unstamped(topic)
         if stamp is None:
             self._pending.append((topic, data, time.time_ns()))
             return
@@ -205,7 +198,7 @@ class RecorderNode(Node):
         """Write what is held and close the bag (index, summary, metadata.yaml)."""
         if self.bag.closed:
             return
-        self._flush_pending(self._latest_sim_ns)
+        self._flush_pending(self._log_time.newest)
         self.bag.close()
         counts = self.bag.counts()
         never = sorted(set(self._wanted) - set(counts))

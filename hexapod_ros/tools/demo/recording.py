@@ -74,10 +74,9 @@ def base_height(odom_data: bytes) -> float:
 
 
 #: One received message: CDR bytes; the sim time [ns] it is logged at: for a message of
-#: :data:`SIM_STREAMS` and of ``names.STATE_UNSTAMPED_TOPICS`` the newest sim stamp the observer
-#: had received on :data:`SIM_STREAMS` (including this message), for any other the newest
-#: ``/clock`` tick (0 before the first); the observer's wall clock at its arrival [ns]
-#: (``time.time_ns()``).
+#: :data:`SIM_STREAMS` the newest stamp the observer had received on them (including this
+#: message), for any other the time :class:`~hexapod_ros.interop.bag.SimLogTime` gives (0
+#: before any); the observer's wall clock at its arrival [ns] (``time.time_ns()``).
 Received = tuple[bytes, int, int]
 
 
@@ -88,16 +87,15 @@ def make_probe():
     ``probe.received[topic]`` (absolute names) lists every message of :data:`RECORDED` as
     :data:`Received`, in arrival order; nothing is deserialized while the stack runs (two
     cores are busy enough) except the stamps of the sim's streams (8 bytes each: the newest is
-    ``probe.sim_time`` [s], for the waits and for the sim's unstamped streams,
-    ``names.STATE_UNSTAMPED_TOPICS``; the newest ``/clock`` is the time of the other unstamped
-    messages, the pipeline's answers to that tick) and the gait's
+    ``probe.sim_time`` [s], for the waits; the unstamped messages are logged at the time
+    :class:`~hexapod_ros.interop.bag.SimLogTime` gives, as the recorder node's) and the gait's
     latched limits (``probe.max_twist``). ``probe.offered_qos()`` gives each topic's
     publisher QoS profiles for the bag.
     """
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.serialization import deserialize_message
 
-    from hexapod_ros.interop.bag import offered_qos_of
+    from hexapod_ros.interop.bag import SimLogTime, offered_qos_of
     from hexapod_ros.nodes.recorder_node import message_class
     from hexapod_ros.tools.harness import Probe
 
@@ -108,8 +106,6 @@ def make_probe():
         durability=DurabilityPolicy.TRANSIENT_LOCAL,
     )
     sim_streams = frozenset(absolute(t) for t in SIM_STREAMS)
-    clock_topic = absolute(names.CLOCK_TOPIC)
-    state_unstamped = frozenset(absolute(t) for t in names.STATE_UNSTAMPED_TOPICS)
     max_topic = absolute(names.MAX_VELOCITY_TOPIC)
     clock = time.time_ns
 
@@ -119,19 +115,19 @@ def make_probe():
             self.received: dict[str, list[Received]] = {}
             self.types: dict[str, str] = {}
             self.max_twist: tuple[float, float, float] | None = None
-            self.sim_ns = 0  # the newest sim stamp received [ns]
-            self.tick_ns = 0  # the newest /clock tick received [ns]
+            self.log_time = SimLogTime(absolute(names.CLOCK_TOPIC),
+                                       (absolute(t) for t in names.STATE_UNSTAMPED_TOPICS))
             for rel, type_name in RECORDED:
                 topic = absolute(rel)
                 items: list[Received] = []
                 self.received[topic] = items
                 self.types[topic] = type_name
                 if topic in sim_streams:
-                    callback = self._stamped(items, topic == clock_topic)
+                    callback = self._stamped(topic, items)
                 elif topic == max_topic:
-                    callback = self._limits(items)
+                    callback = self._limits(topic, items)
                 else:
-                    callback = self._unstamped(items, topic in state_unstamped)
+                    callback = self._unstamped(topic, items)
                 self.create_subscription(
                     message_class(type_name),
                     topic,
@@ -141,29 +137,30 @@ def make_probe():
                 )
             self._twist_cls = message_class('geometry_msgs/msg/Twist')
 
-        def _stamped(self, items: list[Received], tick: bool):
-            append = items.append
+        @property
+        def sim_ns(self) -> int:
+            """The newest sim stamp received [ns] (0 before the first)."""
+            return self.log_time.newest or 0
+
+        def _stamped(self, topic: str, items: list[Received]):
+            append, log_time = items.append, self.log_time
 
             def on_message(data: bytes) -> None:
-                t = stamp_ns(data)
-                if t > self.sim_ns:
-                    self.sim_ns = t
-                    self.sim_time = t * 1e-9
-                if tick and t > self.tick_ns:
-                    self.tick_ns = t
-                append((data, self.sim_ns, clock()))
+                log_time.stamped(topic, stamp_ns(data))
+                self.sim_time = log_time.newest * 1e-9
+                append((data, log_time.newest, clock()))
 
             return on_message
 
-        def _unstamped(self, items: list[Received], state: bool):
-            append = items.append
-            if state:
-                return lambda data: append((data, self.sim_ns, clock()))
-            return lambda data: append((data, self.tick_ns, clock()))
+        def _unstamped(self, topic: str, items: list[Received]):
+            append, log_time = items.append, self.log_time
+            return lambda data: append((data, log_time.unstamped(topic) or 0, clock()))
 
-        def _limits(self, items: list[Received]):
+        def _limits(self, topic: str, items: list[Received]):
+            log_time = self.log_time
+
             def on_message(data: bytes) -> None:
-                items.append((data, self.tick_ns, clock()))
+                items.append((data, log_time.unstamped(topic) or 0, clock()))
                 m = deserialize_message(data, self._twist_cls)
                 self.max_twist = (m.linear.x, m.linear.y, m.angular.z)
 
