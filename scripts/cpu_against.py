@@ -61,6 +61,12 @@ def measure(tree: Path, window: float, env: dict[str, str]) -> dict[str, float]:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def _git(*args: str) -> str:
+    """``git ARGS`` in this checkout; its output, stripped."""
+    return subprocess.run(['git', *args], cwd=ROOT, check=True, capture_output=True,
+                          text=True).stdout.strip()
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('commit', nargs='?', default=BEFORE_LOCKSTEP,
@@ -72,20 +78,15 @@ def main(argv: list[str] | None = None) -> int:
                     help='also write the table with its command and the machine to FILE')
     args = ap.parse_args(argv)
     env = localhost_only(dict(os.environ))
-    rev = subprocess.run(['git', 'rev-parse', '--short', args.commit], cwd=ROOT, check=True,
-                         capture_output=True, text=True).stdout.strip()
-    head = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], cwd=ROOT, check=True,
-                          capture_output=True, text=True).stdout.strip()
+    rev = _git('rev-parse', '--short', args.commit)
+    head = _git('rev-parse', '--short', 'HEAD')
     # Changes to the code only (docs, such as the table this writes, do not count).
-    dirty = subprocess.run(['git', 'status', '--porcelain', '--untracked-files=no', '--',
-                            'hexapod_ros'], cwd=ROOT, check=True, capture_output=True,
-                           text=True).stdout.strip()
+    dirty = _git('status', '--porcelain', '--untracked-files=no', '--', 'hexapod_ros')
     this = f'{head}{" + changes" if dirty else ""}'
     rows, ratios = [], []
     with tempfile.TemporaryDirectory(prefix='hexapod_old_') as tmp:
         old = Path(tmp) / 'tree'
-        subprocess.run(['git', 'worktree', 'add', '--detach', '-q', str(old), rev], cwd=ROOT,
-                       check=True)
+        _git('worktree', 'add', '--detach', '-q', str(old), rev)
         try:
             for k in range(args.pairs):
                 pair = {}
