@@ -10,14 +10,17 @@ processes over Fast DDS; the sim stepping in lockstep).
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
+import sys
 import time
 
 import pytest
 
 from hexapod_ros import launch_plan, names
 from hexapod_ros.nodes import runner
+from hexapod_ros.ros_env import localhost_only
 from hexapod_ros.tools.harness import ALL_NODES, Probe, Stack, init_ros
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
@@ -87,3 +90,50 @@ def test_the_executor_is_chosen_by_the_environment(monkeypatch) -> None:
             runner.make_executor(context)
     finally:
         rclpy.try_shutdown(context=context)
+
+
+#: A node whose close() never returns, run by the runner with the deadline of argv[1] [s].
+STUCK_NODE = """
+import sys, time
+from rclpy.node import Node
+from hexapod_ros.nodes import runner
+runner.TEARDOWN_DEADLINE = float(sys.argv[1])
+
+class StuckInClose(Node):
+    def __init__(self):
+        super().__init__('stuck_in_close')
+        print('spinning', flush=True)
+
+    def close(self):
+        time.sleep(60.0)  # a teardown that never ends
+
+runner.run(StuckInClose, [])
+"""
+
+
+def test_a_teardown_that_hangs_ends_with_every_stack_after_the_deadline() -> None:
+    deadline = 1.0
+    # -c: from the working directory's package, as the stacks' ``python -m`` runs it
+    proc = subprocess.Popen([sys.executable, '-c', STUCK_NODE, str(deadline)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=localhost_only(dict(os.environ)))
+    try:
+        assert proc.stdout.readline().strip() == 'spinning', 'the node should come up'
+        sent = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        try:
+            code = proc.wait(timeout=deadline + 10.0)
+        except subprocess.TimeoutExpired:
+            code = None  # still stuck: reported below
+        took = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+    err = proc.stderr.read()
+    assert code == 1 and deadline <= took < deadline + 3.0, (
+        f'a teardown stuck in close() should end the process with status 1 about {deadline:g} s '
+        f'after the signal (the teardown deadline), got status {code} after {took:.2f} s')
+    assert 'Timeout' in err and 'in close' in err and 'run_nodes' in err, (
+        f"stderr should hold every thread's stack, the stuck close() in it, got:\n{err[-2000:]}")
+

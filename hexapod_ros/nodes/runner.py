@@ -29,6 +29,11 @@ A node that must handle what DDS already delivered before it closes (the recorde
 :func:`finish_draining` spins until nothing new arrives (at most the time the node asks for),
 and the nodes are closed and destroyed as always.
 
+A stopped node never hangs on: if the teardown after a stop signal takes longer than
+:data:`TEARDOWN_DEADLINE` (a close or a DDS entity's destruction that blocks), ``faulthandler``
+prints every thread's Python stack to stderr (the node's log) and the process exits with
+status 1, so the hang is seen, and where it was.
+
 Namespaces: topic names are relative, so ``--ros-args -r __ns:=/hex1`` moves a node's topics
 under ``/hex1``; but rclpy's time source (``use_sim_time``) subscribes the absolute ``/clock``.
 :func:`with_clock_remap` adds ``-r /clock:=/hex1/clock`` to such a command line (unless it
@@ -38,6 +43,7 @@ follows the clock of the sim in ``/hex1`` with nothing more to type.
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import re
 import signal
@@ -63,6 +69,9 @@ EXECUTORS = ('events', 'single')
 STOP_POLL = 0.2
 #: Longest wait for one more message while draining [s] (none within it: draining is done).
 DRAIN_POLL = 0.05
+#: Longest teardown after a stop signal [s] (measured 0.4 - 1.4 s from the signal to the exit):
+#: past it every thread's stack goes to stderr and the process exits with status 1.
+TEARDOWN_DEADLINE = 10.0
 
 
 @runtime_checkable
@@ -237,6 +246,8 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
         if rclpy.ok():
             raise
     finally:
+        if requested:  # a hung teardown must not keep a stopped node alive (module docstring)
+            faulthandler.dump_traceback_later(TEARDOWN_DEADLINE, exit=True)
         for node in reversed(nodes):
             close = getattr(node, 'close', None)
             if callable(close):
@@ -247,3 +258,4 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
         if executor is not None:
             executor.shutdown()
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
