@@ -8,10 +8,12 @@ import itertools
 import numpy as np
 import pytest
 
+from hexapod_ros.core import gait_timing
 from hexapod_ros.core.gait_timing import (
     CMD_VEL_TIMEOUT,
     MAX_DT,
     StampClock,
+    StreamPacing,
     StreamSchedule,
     TickClock,
     TwistWatchdog,
@@ -124,3 +126,51 @@ def test_a_clock_that_went_back_starts_the_stream_again() -> None:
 def test_a_stream_period_must_be_positive(period: int) -> None:
     with pytest.raises(ValueError, match='period_ns must be > 0'):
         StreamSchedule(period)
+
+
+PERIOD = 100_000_000  # [ns] a 10 Hz stream
+
+
+def test_polls_go_on_while_no_poll_finds_more_than_a_period_gone() -> None:
+    pacing = StreamPacing(PERIOD)
+    assert pacing.polling and pacing.poll_period_ns == PERIOD // 2, (
+        f'starts polling twice a period, got polling={pacing.polling}, every '
+        f'{pacing.poll_period_ns} ns')
+    assert all(pacing.poll(t) for t in range(0, 3 * PERIOD, PERIOD // 2)), 'real time: polling'
+    assert pacing.poll(7 * PERIOD // 2), 'exactly one period since the last poll: still every due seen'
+    assert not pacing.poll(9 * PERIOD // 2 + 1) and not pacing.polling, (
+        'more than a period between two polls: a due time could be skipped, follow the ticks')
+
+
+def test_following_the_ticks_it_polls_again_once_the_clock_is_slow_enough() -> None:
+    pacing = StreamPacing(PERIOD)
+    pacing.poll(0)
+    pacing.poll(3 * PERIOD)
+    wall = 10**9
+    fast = [pacing.tick(wall + k * 2 * TICK // 6, k * TICK) for k in range(0, 400)]  # 3 x
+    assert not any(fast) and not pacing.polling, 'three times real time: still every tick'
+    t = 400 * TICK
+    wall += 400 * 2 * TICK // 6
+    slow = [pacing.tick(wall + k * TICK, t + k * TICK) for k in range(0, 250)]  # real time
+    again = slow.index(True) if True in slow else None
+    window_ticks = round(gait_timing.PACE_WINDOW * 1e9 / TICK)
+    assert again is not None and again <= 2 * window_ticks + 1, (
+        f'at real time it should poll again within two windows of {window_ticks} ticks, '
+        f'got {again}')
+    assert pacing.polling and pacing.poll(t) and pacing.poll(t + PERIOD // 2), (
+        'polling again, from a fresh start (the gap while following the ticks does not count)')
+
+
+def test_a_clock_that_went_back_starts_the_pace_window_again() -> None:
+    pacing = StreamPacing(PERIOD)
+    pacing.poll(0)
+    pacing.poll(2 * PERIOD)
+    assert not pacing.tick(0, 50 * PERIOD)
+    assert not pacing.tick(10**9 + 1, 0), 'the clock went back: a new window, not a pace of -50'
+    assert pacing.tick(2 * 10**9 + 2, 10**9), 'then real time over a window: polling again'
+
+
+@pytest.mark.parametrize('period', [0, -1])
+def test_a_pacing_period_must_be_positive(period: int) -> None:
+    with pytest.raises(ValueError, match='period_ns must be > 0'):
+        StreamPacing(period)

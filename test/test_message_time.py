@@ -18,6 +18,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
 from hexapod_ros import names
+from hexapod_ros.core import gait_timing
 from hexapod_ros.nodes.gait_node import GaitNode
 from hexapod_ros.nodes.ik_node import IKNode
 from hexapod_ros.nodes.joint_publisher_node import JointPublisherNode
@@ -179,32 +180,58 @@ def test_the_idle_teleop_reads_no_clock_and_stamps_poses_with_the_newest(teleop)
     assert clock_readers(node) == [], 'still idle: still no /clock subscription'
 
 
+def _paced_clock(teleop, t_ns: int, seconds: float, pace: float) -> int:
+    """/clock at 100 Hz for ``seconds`` of sim time, ``pace`` times as fast as the wall clock
+    (each tick at its wall time, spinning between ticks); returns the last tick [ns]."""
+    start = time.monotonic()
+    for k in range(1, round(seconds * 100) + 1):
+        t_ns += 10_000_000
+        teleop.clock_pub.publish(ClockMsg(clock=TimeMsg(sec=t_ns // 10**9,
+                                                        nanosec=t_ns % 10**9)))
+        due = start + k * 0.01 / pace
+        while True:
+            teleop.executor.spin_once(timeout_sec=max(0.0, min(0.002, due - time.monotonic())))
+            if time.monotonic() >= due:
+                break
+    return t_ns
+
+
+def _streamed(teleop, t_ns: int, pace: float) -> tuple[int, int]:
+    """Twists sent in 2 s of sim time at ``pace``, after 0.3 s to get into step; and the last
+    tick [ns]."""
+    t_ns = _paced_clock(teleop, t_ns, 0.3, pace)
+    teleop.twists.clear()
+    t_ns = _paced_clock(teleop, t_ns, 2.0, pace)
+    teleop.clock(t_ns, spin=0.2)  # the last due twist, if a poll is yet to see it
+    return len(teleop.twists), t_ns
+
+
 def test_moving_on_sim_time_streams_each_period_of_sim_time(teleop) -> None:
     node = teleop.teleop
     teleop.set('motion', 'forward')
-    assert clock_readers(node) == ['/clock'], (
-        f'moving on sim time the teleop streams from /clock, readers {clock_readers(node)}')
     t_ns = 1_000_000_000
     end = time.monotonic() + 20.0
     teleop.twists.clear()
     while sum(tw.linear.x > 0 for tw in teleop.twists) < 2:  # max twist in, stream running
         assert time.monotonic() < end, 'no cmd_vel stream from /clock within 20 s'
-        t_ns += 10_000_000
-        teleop.clock(t_ns, spin=0.01)
-    teleop.twists.clear()
-    for _ in range(200):  # 2 s of sim time at 100 Hz
-        t_ns += 10_000_000
-        teleop.clock(t_ns, spin=0.004)
-    teleop.clock(t_ns, spin=0.2)
-    assert 19 <= len(teleop.twists) <= 21, (
-        f'rate 10 Hz of sim time: 20 twists in 2 s of /clock, got {len(teleop.twists)}')
+        t_ns = _paced_clock(teleop, t_ns, 0.05, 1.0)
+    for pace, reader in ((1.0, []), (8.0, ['/clock']), (1.0, [])):
+        sent, t_ns = _streamed(teleop, t_ns, pace)
+        assert 19 <= sent <= 21, (
+            f'rate 10 Hz of sim time: 20 twists in 2 s of /clock at {pace:g} x real time, got '
+            f'{sent}')
+        assert clock_readers(node) == reader, (
+            f'at {pace:g} x real time the teleop should '
+            + ('poll /clock on a wall timer (no /clock subscription of its own)' if not reader
+               else 'follow every /clock tick (its own /clock subscription)')
+            + f', readers {clock_readers(node)}')
+        if pace > 1.0:  # back at real time, polling again after the pace window
+            t_ns = _paced_clock(teleop, t_ns, gait_timing.PACE_WINDOW + 0.2, 1.0)
     assert all(tw.linear.x > 0 for tw in teleop.twists), 'forward twists'
     teleop.twists.clear()
     teleop.set('motion', 'idle')
-    assert clock_readers(node) == [], 'idle again: the /clock subscription is gone'
-    for _ in range(50):
-        t_ns += 10_000_000
-        teleop.clock(t_ns, spin=0.004)
+    assert clock_readers(node) == [], 'idle again: no /clock subscription'
+    t_ns = _paced_clock(teleop, t_ns, 0.5, 1.0)
     teleop.clock(t_ns, spin=0.2)
     assert [tw.linear.x for tw in teleop.twists] == [0.0], (
         f'idle: one zero twist and no stream, got {[tw.linear.x for tw in teleop.twists]}')
@@ -222,4 +249,6 @@ def test_moving_on_wall_time_streams_from_a_timer(teleop) -> None:
         f'10 Hz of wall time: 10 +- 1 twists in 1 s (the window edges), got '
         f'{len(teleop.twists)}')
     teleop.set('use_sim_time', True)
-    assert clock_readers(node) == ['/clock'], 'back on sim time: the stream is /clock again'
+    assert clock_readers(node) == [], 'back on sim time at real time: the stream polls /clock'
+    sent, _ = _streamed(teleop, 1_000_000_000, 1.0)
+    assert 19 <= sent <= 21, f'back on sim time: 20 twists in 2 s of /clock, got {sent}'

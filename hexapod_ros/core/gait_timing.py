@@ -17,6 +17,13 @@
   time) sends: one message per ``period`` of that clock, the first one period after the first
   tick; a late tick sends once and the schedule goes on from it (no burst to catch up); a tick
   before the last send (the clock went back: a restarted sim) starts the schedule again.
+- :class:`StreamPacing`: how such a stream learns the clock's time. A stream of one message per
+  ``period`` has no need of every tick (the teleop's 10 Hz on a 100 Hz ``/clock``): it polls
+  the newest tick on a wall-clock timer :data:`POLLS_PER_PERIOD` times a period, which sees
+  every due time while the clock runs at most that many times faster than the wall clock. When
+  one poll finds more than a period gone (a faster clock: a send could be skipped), it follows
+  every tick instead, and polls again once the clock has run at most :data:`POLL_AGAIN_BELOW`
+  times the wall clock over :data:`PACE_WINDOW` wall seconds.
 
 Times are passed in [s] (the schedule in integer [ns], as stamps come); nothing here reads a
 clock. Pure Python; no ROS.
@@ -31,6 +38,13 @@ from numpy.typing import ArrayLike
 MAX_DT = 0.1
 #: Default time without a twist after which the robot stops [s] (0: never).
 CMD_VEL_TIMEOUT = 0.5
+#: Wall-clock polls of the clock per stream period (:class:`StreamPacing`).
+POLLS_PER_PERIOD = 2
+#: Following the ticks, polling again once the clock runs at most this many times the wall
+#: clock (below :data:`POLLS_PER_PERIOD`, so that a clock near it does not flip the mode).
+POLL_AGAIN_BELOW = 1.5
+#: Wall time over which the clock's pace is judged while following the ticks [s].
+PACE_WINDOW = 1.0
 
 
 class TickClock:
@@ -130,3 +144,51 @@ class StreamSchedule:
         nxt += period
         self._next = nxt if nxt > t_ns else t_ns + period
         return True
+
+
+class StreamPacing:
+    """Whether a stream of one message per ``period_ns`` of a clock polls that clock on a wall
+    timer or follows its every tick (see the module docstring). Starts polling.
+
+    :param period_ns: the stream's period on the clock [ns], > 0.
+    """
+
+    def __init__(self, period_ns: int) -> None:
+        if not period_ns > 0:
+            raise ValueError(f'period_ns must be > 0, got {period_ns}')
+        self.period_ns = int(period_ns)
+        #: True: poll on a wall timer of period / :data:`POLLS_PER_PERIOD`; False: every tick.
+        self.polling = True
+        self._last: int | None = None  # the clock at the last poll [ns]
+        self._window: tuple[int, int] | None = None  # (wall, clock) where the window began
+
+    @property
+    def poll_period_ns(self) -> int:
+        """The wall-clock period of the polls [ns]."""
+        return self.period_ns // POLLS_PER_PERIOD
+
+    def poll(self, t_ns: int) -> bool:
+        """A poll found the clock at ``t_ns`` [ns]; False if more than a period went by since
+        the last poll (from now on follow the ticks: :attr:`polling` is False)."""
+        last, self._last = self._last, t_ns
+        if last is not None and t_ns - last > self.period_ns:
+            self._follow_ticks()
+        return self.polling
+
+    def tick(self, wall_ns: int, t_ns: int) -> bool:
+        """Following the ticks, one came at wall time ``wall_ns`` and clock ``t_ns`` [ns]; True
+        once polling keeps up again (:attr:`polling` is True, polls start afresh)."""
+        if self._window is None or t_ns < self._window[1]:  # the first, or the clock went back
+            self._window = (wall_ns, t_ns)
+            return False
+        wall0, t0 = self._window
+        if wall_ns - wall0 < PACE_WINDOW * 1e9:
+            return False
+        if t_ns - t0 <= POLL_AGAIN_BELOW * (wall_ns - wall0):
+            self.polling, self._last, self._window = True, None, None
+            return True
+        self._window = (wall_ns, t_ns)
+        return False
+
+    def _follow_ticks(self) -> None:
+        self.polling, self._window = False, None

@@ -7,9 +7,12 @@ validated when set, and published as messages:
 - ``motion`` -> ``/hexapod/cmd_vel`` (geometry_msgs/Twist), streamed at ``rate`` (on the node's
   clock) while not idle and one zero twist when it becomes idle, so other tools can drive the
   same topic when the teleop is idle. The stream exists only while moving: on wall time a
-  timer, on sim time (``use_sim_time``) a ``/clock`` subscription that sends a twist each
-  ``1 / rate`` s of sim time. Idle, the node wakes only for parameter changes and the gait's
-  max twist: rclpy's own ``/clock`` reader is destroyed
+  timer; on sim time (``use_sim_time``) a twist each ``1 / rate`` s of sim time, found by
+  polling the newest ``/clock`` on a wall timer twice a period, or, while the sim runs more
+  than about twice as fast as the wall clock, by a ``/clock`` subscription that sees every
+  tick (:class:`~hexapod_ros.core.gait_timing.StreamPacing`): at real time the node wakes 20
+  times a second instead of at each of the 100 ticks. Idle, the node wakes only for parameter
+  changes and the gait's max twist: rclpy's own ``/clock`` reader is destroyed
   (:class:`~hexapod_ros.nodes.message_time.MessageTime`), and the sim time that stamps a body
   pose is taken from a reader no executor spins
   (:class:`~hexapod_ros.nodes.message_time.PolledClock`);
@@ -26,10 +29,12 @@ reachability, stand/sit, twist scaling) are :mod:`hexapod_ros.core.teleop`'s.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Mapping
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, Twist
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.time_source import USE_SIM_TIME_NAME
@@ -39,7 +44,7 @@ from std_msgs.msg import String
 from hexapod_ros import names
 from hexapod_ros.core import postures, teleop
 from hexapod_ros.core.gait import PATTERNS, GaitEngine
-from hexapod_ros.core.gait_timing import StreamSchedule
+from hexapod_ros.core.gait_timing import StreamPacing, StreamSchedule
 from hexapod_ros.core.geometry import quat_from_rpy
 from hexapod_ros.core.teleop import MOTIONS, POSE_PARAMS, Value
 from hexapod_ros.nodes.message_time import MessageTime, PolledClock
@@ -104,6 +109,8 @@ class TeleopNode(Node):
         self._timer = None
         self._clock_sub = None
         self._schedule: StreamSchedule | None = None  # the sim-time stream's, while moving
+        self._pacing: StreamPacing | None = None  # polls or every tick (sim time, moving)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)  # the polls' timer's
         self._stream()
         self.add_post_set_parameters_callback(self._on_set)
         self._publish_pose()
@@ -127,33 +134,60 @@ class TeleopNode(Node):
             self._tick(force=True)
 
     def _stream(self) -> None:
-        """The cmd_vel stream while moving (a wall timer, or on sim time a ``/clock``
-        subscription), nothing while idle."""
+        """The cmd_vel stream while moving (a wall timer; on sim time polls of ``/clock``
+        on a wall timer, or a ``/clock`` subscription), nothing while idle."""
+        self._stop_stream()
+        if self._values['motion'] == 'idle':
+            return
+        period = 1.0 / float(self._values['rate'])
+        if self.get_parameter(USE_SIM_TIME_NAME).value:
+            period_ns = round(period * 1e9)
+            self._schedule = StreamSchedule(period_ns)
+            self._pacing = StreamPacing(period_ns)
+            self._follow_clock()
+        else:
+            self._timer = self.create_timer(period, self._tick)
+
+    def _stop_stream(self) -> None:
         if self._timer is not None:
             self.destroy_timer(self._timer)
             self._timer = None
         if self._clock_sub is not None:
             self.destroy_subscription(self._clock_sub)
             self._clock_sub = None
-        if self._values['motion'] == 'idle':
-            return
-        period = 1.0 / float(self._values['rate'])
-        if self.get_parameter(USE_SIM_TIME_NAME).value:
-            self._schedule = StreamSchedule(round(period * 1e9))
+
+    def _follow_clock(self) -> None:
+        """On sim time: the polls' timer or the ``/clock`` subscription, as the pacing says."""
+        self._stop_stream()
+        if self._pacing.polling:
+            # on the steady clock: the node's own is the sim time that the polls set
+            self._timer = self.create_timer(self._pacing.poll_period_ns * 1e-9, self._on_poll,
+                                            clock=self._steady)
+        else:
             self._clock_sub = self.create_subscription(
                 ClockMsg, names.CLOCK_TOPIC, self._on_clock, STREAM)
-        else:
-            self._timer = self.create_timer(period, self._tick)
+
+    def _on_poll(self) -> None:
+        """Moving on sim time, polling: a twist if one is due at the newest ``/clock``."""
+        t_ns = self._polled.now().nanoseconds
+        if not self._pacing.poll(t_ns):  # the sim runs too fast for the polls
+            self._follow_clock()
+        if self._schedule.due(t_ns):
+            self._tick()
 
     def _on_set(self, parameters) -> None:
         if any(p.name == USE_SIM_TIME_NAME for p in parameters):
             self._stream()  # rclpy has stored the new value before post-set callbacks
 
     def _on_clock(self, msg: ClockMsg) -> None:
-        """Moving on sim time: a twist each ``1 / rate`` s of it (:class:`StreamSchedule`)."""
+        """Moving on sim time, at every tick: a twist each ``1 / rate`` s of it
+        (:class:`StreamSchedule`); back to polling once the sim is slow enough."""
         self._time.set(msg.clock)
-        if self._schedule.due(msg.clock.sec * 10**9 + msg.clock.nanosec):
+        t_ns = msg.clock.sec * 10**9 + msg.clock.nanosec
+        if self._schedule.due(t_ns):
             self._tick()
+        if self._pacing.tick(time.monotonic_ns(), t_ns):
+            self._follow_clock()
 
     def destroy_node(self) -> None:
         self._polled.destroy()
