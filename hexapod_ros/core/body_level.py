@@ -125,6 +125,16 @@ REACH_HEIGHT_STEP = 0.005
 REACH_RESOLUTION = math.radians(0.05)
 
 
+def _clip(x: float, low: float, high: float) -> float:
+    """``np.clip`` of one float, without its call overhead: the same result, signed zeros and
+    NaN included (numpy's scalar clip: ``max`` then ``min``, a tie keeps ``x``)."""
+    m = x if (x >= low or x != x) else low
+    if low != low:
+        m = low
+    out = m if (m <= high or m != m) else high
+    return high if high != high else out
+
+
 def _check(name: str, value: object, bounds: tuple[float, float], unit: str,
            open_low: bool = False) -> float:
     try:
@@ -182,12 +192,15 @@ def tilt_from_quat(quat: ArrayLike, yaw: float = 0.0) -> tuple[float, float]:
     :raises ValueError: unless four finite numbers of non-zero length.
     """
     q = np.asarray(quat, dtype=float)
-    if q.shape != (4,) or not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-9:
+    # The length as np.linalg.norm computes it for a vector (sqrt of q.dot(q)), once.
+    norm = math.sqrt(q.dot(q)) if q.shape == (4,) else 0.0
+    if q.shape != (4,) or not np.isfinite(q).all() or norm < 1e-9:
         raise ValueError(f'quat must be four finite numbers (x, y, z, w), not all 0, got {quat!r}')
-    x, y, z, w = q / np.linalg.norm(q)
-    up = np.array([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)])
+    # Python floats from here on: the same IEEE products as numpy scalars, without their cost.
+    x, y, z, w = (q / norm).tolist()
+    up = (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y))
     c, s = math.cos(yaw), math.sin(yaw)
-    v = np.array([c * up[0] - s * up[1], s * up[0] + c * up[1], up[2]])  # Rz(yaw) up
+    v = (c * up[0] - s * up[1], s * up[0] + c * up[1], up[2])  # Rz(yaw) up
     pitch = math.atan2(-v[0], v[2])
     roll = math.atan2(v[1], math.hypot(v[0], v[2]))
     return roll, pitch
@@ -285,6 +298,7 @@ class BodyLeveler:
     ) -> None:
         self._reach_at = reach if callable(reach) else None
         self.reach = (0.0, 0.0)
+        self._reach_in: object = None  # what _set_reach last took
         if self._reach_at is None:
             self._set_reach(reach)
         self.params = LevelParams() if params is None else params
@@ -295,10 +309,13 @@ class BodyLeveler:
         self._follow = np.zeros(2)  # what the body follows beyond the reach [rad]
 
     def _set_reach(self, reach: tuple[float, float]) -> None:
+        if reach is self._reach_in:  # LevelReach gives its same tuple again: checked already
+            return
         r = (float(reach[0]), float(reach[1]))
         if not all(math.isfinite(v) and v >= 0 for v in r):
             raise ValueError(f'reach must be two finite slopes >= 0 [rad], got {reach!r}')
         self.reach = r
+        self._reach_in = reach if isinstance(reach, tuple) else None
 
     # ------------------------------------------------------------------ state
     @property
@@ -321,8 +338,10 @@ class BodyLeveler:
     def limited(self) -> bool:
         """True when the last ground plane was steeper than the legs can level on (the body
         follows the excess) or the correction sits at its clamp."""
-        at_clamp = np.any(np.abs(self._correction) >= np.array(self.reach[::-1]) - 1e-12)
-        return bool(np.any(self._follow != 0.0) or (at_clamp and max(self.reach) > 0))
+        rx, ry = self.reach
+        roll, pitch = self._correction.tolist()
+        at_clamp = abs(roll) >= ry - 1e-12 or abs(pitch) >= rx - 1e-12
+        return bool(self._follow.any() or (at_clamp and max(self.reach) > 0))
 
     def limit_message(self) -> str | None:
         """Why the body cannot be kept level, for a log line; ``None`` when it can."""
@@ -374,7 +393,7 @@ class BodyLeveler:
         if p.shape != (6,) or f.shape != (names.NUM_LEGS, 3) or g.shape != (names.NUM_LEGS,):
             raise ValueError(f'expected pose (6,), feet (6, 3), ground (6,); got {p.shape}, '
                              f'{f.shape}, {g.shape}')
-        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(f)) and np.all(np.isfinite(g))):
+        if not (np.isfinite(p).all() and np.isfinite(f).all() and np.isfinite(g).all()):
             raise ValueError('pose, feet and ground must be finite')
         if self._reach_at is not None:
             self._set_reach(self._reach_at(float(p[2])))
@@ -386,17 +405,18 @@ class BodyLeveler:
             self._started = True
         else:
             step = self.params.height_rate * dt
-            self._height = float(np.clip(under, self._height - step, self._height + step))
+            self._height = float(_clip(under, self._height - step, self._height + step))
         # The ground's slope, and the part of it beyond the reach that the body follows:
         # rising ahead (bx > 0) pitches the nose up (negative pitch), rising to the left
         # (cy > 0) lifts the left side (positive roll).
         sx, sy = math.atan(bx), math.atan(cy)
         self._slope = (sx, sy)
         rx, ry = self.reach
-        self._follow = np.array([sy - np.clip(sy, -ry, ry), -(sx - np.clip(sx, -rx, rx))])
+        self._follow = np.array([sy - _clip(sy, -ry, ry), -(sx - _clip(sx, -rx, rx))])
         wanted = p[3:5] + self._follow
         error = np.zeros(2)
-        level = max(abs(sx), abs(sy)) < LEVEL_GROUND_SLOPE and np.ptp(g) < LEVEL_GROUND_SPREAD
+        level = (max(abs(sx), abs(sy)) < LEVEL_GROUND_SLOPE
+                 and g.max() - g.min() < LEVEL_GROUND_SPREAD)  # np.ptp(g), without its wrapper
         kp, ki = self.params.level_kp, self.params.level_ki
         if level:
             kp, ki = 0.0, min(ki, LEVEL_GROUND_KI)
@@ -407,7 +427,7 @@ class BodyLeveler:
             if dt > 0.0:
                 self._correction += ki * error * dt
                 limit = np.array([ry, rx])
-                self._correction = np.clip(self._correction, -limit, limit)
+                self._correction = self._correction.clip(-limit, limit)
         out = p.copy()
         out[2] += self._height
         out[3:5] = wanted + self._correction + kp * error

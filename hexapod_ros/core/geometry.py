@@ -77,9 +77,19 @@ def rpy_to_matrix(roll: ArrayLike, pitch: ArrayLike, yaw: ArrayLike) -> np.ndarr
     The three angles broadcast against each other.  REP 103 signs: positive roll lifts +y,
     positive pitch lowers +x, positive yaw turns +x toward +y.  Not ROS's fixed-axis RPY.
     """
-    roll, pitch, yaw = np.broadcast_arrays(
-        np.asarray(roll, float), np.asarray(pitch, float), np.asarray(yaw, float)
-    )
+    roll, pitch, yaw = np.asarray(roll, float), np.asarray(pitch, float), np.asarray(yaw, float)
+    if roll.ndim == pitch.ndim == yaw.ndim == 0:
+        # One attitude (the IK's every tick): the same products on Python floats, one array
+        # built, without the per-element indexing of the batch path.
+        angles = np.array([roll, pitch, yaw])
+        cr, cp, cy = np.cos(angles).tolist()
+        sr, sp, sy = np.sin(angles).tolist()
+        return np.array([
+            [cp * cy, -cp * sy, sp],
+            [sr * sp * cy + cr * sy, cr * cy - sr * sp * sy, -sr * cp],
+            [sr * sy - cr * sp * cy, cr * sp * sy + sr * cy, cr * cp],
+        ])
+    roll, pitch, yaw = np.broadcast_arrays(roll, pitch, yaw)
     cr, sr = np.cos(roll), np.sin(roll)
     cp, sp = np.cos(pitch), np.sin(pitch)
     cy, sy = np.cos(yaw), np.sin(yaw)

@@ -154,7 +154,7 @@ class IKResult:
     @property
     def all_ok(self) -> bool:
         """True when every leg (of every pose in a batch) reaches its target."""
-        return bool(np.all(self.ok))
+        return bool(np.asarray(self.ok).all())
 
     def angles_or(self, previous: ArrayLike) -> np.ndarray:
         """(..., 6, 3) the solved angles of the legs that reach their targets, and
@@ -216,6 +216,7 @@ class Kinematics:
         #: Reach of the femur-tibia pair from the femur axis [m].
         self.max_reach = self._f + self._t
         self.min_reach = abs(self._f - self._t)
+        self._shell_min = max(self.min_reach, 1e-300)  # inner radius of the projection [m]
 
     # ----------------------------------------------------------------- forward kinematics
     def leg_fk(self, angles: ArrayLike) -> np.ndarray:
@@ -306,16 +307,20 @@ class Kinematics:
         too_far = dist > self.max_reach + REACH_TOLERANCE
         too_close = dist < self.min_reach - REACH_TOLERANCE
         # Project onto the reachable shell so the cosine rule always sees |arg| <= 1.
-        reach = np.maximum(np.minimum(dist, self.max_reach), max(self.min_reach, 1e-300))
+        reach = np.maximum(np.minimum(dist, self.max_reach), self._shell_min)
         # Eq. (7) with atan2 (keeps the sign), Eq. (8)-(10).
         alpha1 = np.arctan2(d, h)
-        cos_a2 = (f * f - t * t + reach * reach) / (2.0 * f * reach)
-        cos_b = (f * f + t * t - reach * reach) / (2.0 * f * t)
+        reach2 = reach * reach
+        cos_a2 = (f * f - t * t + reach2) / (2.0 * f * reach)
+        cos_b = (f * f + t * t - reach2) / (2.0 * f * t)
         alpha = alpha1 + np.arccos(np.minimum(np.maximum(cos_a2, -1.0), 1.0))
         beta = np.arccos(np.minimum(np.maximum(cos_b, -1.0), 1.0))
         femur = np.mod(alpha + np.pi / 2, 2 * np.pi) - np.pi  # alpha - 90 deg, in [-pi, pi)
         tibia = beta - np.pi / 2
-        q = np.stack([gamma, femur, tibia], axis=-1)
+        q = np.empty((*dist.shape, 3))  # = np.stack([gamma, femur, tibia], -1), cheaper
+        q[..., 0] = gamma
+        q[..., 1] = femur
+        q[..., 2] = tibia
         # Joint limits.
         above = q - self._upper
         below = self._lower - q
@@ -329,9 +334,9 @@ class Kinematics:
             return IKResult(
                 angles=q,
                 ok=~any_fail,
-                reason=zeros.astype(int),
+                reason=np.zeros(dist.shape, int),
                 excess=zeros,
-                segment=zeros.astype(int),
+                segment=np.zeros(dist.shape, int),
                 bound=zeros,
             )
 

@@ -68,6 +68,9 @@ MAX_OFFSET_RATE = 4.0
 #: is kept and changes at most ``max_offset_rate * MAX_COMMAND_GAP`` on the next command.
 MAX_COMMAND_GAP = 0.25
 
+#: The first row of support_forces' equations (its constant).
+_ONES_ROW = np.ones((1, names.NUM_LEGS))
+
 __all__ = [
     'GRAVITY',
     'MAX_COMMAND_GAP',
@@ -102,7 +105,7 @@ def support_forces(
     if not down.any() or weight <= 0.0:
         return out
     rel = p - np.asarray(com_xy, dtype=float)
-    a = np.vstack([np.ones(names.NUM_LEGS), rel[:, 0], rel[:, 1]]) * down  # (3, 6)
+    a = np.concatenate((_ONES_ROW, rel.T)) * down  # (3, 6): rows 1, x, y
     f = np.linalg.lstsq(a, np.array([weight, 0.0, 0.0]), rcond=None)[0] * down
     f = np.maximum(f, 0.0)
     total = f.sum()
@@ -146,6 +149,11 @@ class LoadCompensation:
         self._t = float(g.tibia_length)
         self._mass = np.asarray(g.link_mass, dtype=float)  # (3,) coxa, femur, tibia
         self._com = np.asarray(g.link_com, dtype=float)  # (3, 3) in the link frames
+        # The tibia's centre of mass and the sole, in the tibia frame (x, z), and every point's
+        # offset across the leg plane (y): the constants of jacobians().
+        self._tibia_a = np.array([self._com[2, 0], 0.0])
+        self._tibia_c = np.array([self._com[2, 2], -self._t])
+        self._across = np.array([*self._com[:, 1], 0.0])
         self._lower = np.asarray(g.lower, dtype=float)
         self._upper = np.asarray(g.upper, dtype=float)
         self._mount_rot = np.asarray(g.mount_rotation, dtype=float)  # (6, 3, 3) mount -> base
@@ -171,42 +179,45 @@ class LoadCompensation:
         c, f = self._c, self._f
         shape = q.shape[:-1]
         # Leg-plane coordinates (r outward, s across, z up) and their derivatives by q2, q3.
-        r = np.zeros((*shape, 4))
-        s = np.zeros((*shape, 4))
-        z = np.zeros((*shape, 4))
+        r = np.empty((*shape, 4))
+        z = np.empty((*shape, 4))
         dr = np.zeros((*shape, 4, 2))
         dz = np.zeros((*shape, 4, 2))
-        a0, b0, c0 = self._com[0]
-        r[..., 0], s[..., 0], z[..., 0] = a0, b0, c0
+        a0, _, c0 = self._com[0]
+        r[..., 0], z[..., 0] = a0, c0
         # femur centre of mass
-        a1, b1, c1 = self._com[1]
+        a1, _, c1 = self._com[1]
         cos2, sin2 = np.cos(q2), np.sin(q2)
         r[..., 1] = c + a1 * cos2 - c1 * sin2
         z[..., 1] = a1 * sin2 + c1 * cos2
-        s[..., 1] = b1
         dr[..., 1, 0] = -a1 * sin2 - c1 * cos2
         dz[..., 1, 0] = a1 * cos2 - c1 * sin2
-        # tibia centre of mass and the sole (0, 0, -T) in the tibia frame
-        cos23, sin23 = np.cos(q2 + q3), np.sin(q2 + q3)
-        for i, (a, b, cc) in ((2, self._com[2]), (3, (0.0, 0.0, -self._t))):
-            r[..., i] = c + f * cos2 + a * cos23 - cc * sin23
-            z[..., i] = f * sin2 + a * sin23 + cc * cos23
-            s[..., i] = b
-            d23_r = -a * sin23 - cc * cos23
-            d23_z = a * cos23 - cc * sin23
-            dr[..., i, 0] = -f * sin2 + d23_r
-            dz[..., i, 0] = f * cos2 + d23_z
-            dr[..., i, 1] = d23_r
-            dz[..., i, 1] = d23_z
+        # tibia centre of mass and the sole (0, 0, -T) in the tibia frame: the last two points,
+        # both at once (a, cc: (2,) their x and z in the tibia frame)
+        a, cc = self._tibia_a, self._tibia_c
+        cos2, sin2 = cos2[..., None], sin2[..., None]
+        cos23, sin23 = np.cos(q2 + q3)[..., None], np.sin(q2 + q3)[..., None]
+        r[..., 2:] = c + f * cos2 + a * cos23 - cc * sin23
+        z[..., 2:] = f * sin2 + a * sin23 + cc * cos23
+        d23_r = -a * sin23 - cc * cos23
+        d23_z = a * cos23 - cc * sin23
+        dr[..., 2:, 0] = -f * sin2 + d23_r
+        dz[..., 2:, 0] = f * cos2 + d23_z
+        dr[..., 2:, 1] = d23_r
+        dz[..., 2:, 1] = d23_z
+        s = self._across  # (4,)
         cos1, sin1 = np.cos(q1)[..., None], np.sin(q1)[..., None]
-        pos = np.stack([r * cos1 - s * sin1, r * sin1 + s * cos1, z], axis=-1)
+        pos = np.empty((*shape, 4, 3))  # = np.stack([x, y, z], -1), cheaper
+        pos[..., 0] = r * cos1 - s * sin1
+        pos[..., 1] = r * sin1 + s * cos1
+        pos[..., 2] = z
         jac = np.zeros((*shape, 4, 3, 3))
         jac[..., 0, 0] = -pos[..., 1]  # d/dq1 of (x, y): a turn about z
         jac[..., 1, 0] = pos[..., 0]
-        for j in (0, 1):  # q2, q3: in the leg plane
-            jac[..., 0, j + 1] = dr[..., j] * cos1
-            jac[..., 1, j + 1] = dr[..., j] * sin1
-            jac[..., 2, j + 1] = dz[..., j]
+        # q2, q3 (columns 1, 2): in the leg plane
+        jac[..., 0, 1:] = dr * cos1[..., None]
+        jac[..., 1, 1:] = dr * sin1[..., None]
+        jac[..., 2, 1:] = dz
         return pos, jac
 
     def foot_jacobian(self, angles: ArrayLike) -> np.ndarray:
@@ -218,8 +229,11 @@ class LoadCompensation:
         """(3,) the robot's centre of mass in the ground frame O [m] (``base_link`` is the body's
         centre of mass)."""
         pos, _ = self.jacobians(angles)
-        links = self.kin.mount_to_base(np.moveaxis(pos[:, :3], 1, 0))  # (3, 6, 3) in base_link
-        rot = rpy_to_matrix(*np.asarray(rpy, dtype=float))
+        return self._centre_of_mass(pos, body_xyz, rpy_to_matrix(*np.asarray(rpy, dtype=float)))
+
+    def _centre_of_mass(self, pos: np.ndarray, body_xyz: ArrayLike, rot: np.ndarray) -> np.ndarray:
+        """:meth:`centre_of_mass` from the points of :meth:`jacobians` and the body's rotation."""
+        links = self.kin.mount_to_base(pos[:, :3].transpose(1, 0, 2))  # (3, 6, 3) in base_link
         p = np.asarray(body_xyz, dtype=float)
         weighted = np.einsum('l,lkj->j', self._mass, links)
         return p + rot @ (weighted / self.total_mass)
@@ -245,14 +259,14 @@ class LoadCompensation:
         q = np.asarray(angles, dtype=float)
         feet = np.asarray(feet, dtype=float)
         rot = rpy_to_matrix(*np.asarray(rpy, dtype=float))  # body -> O
-        _, jac = self.jacobians(q)  # (6, 4, 3, 3)
+        pos, jac = self.jacobians(q)  # (6, 4, 3), (6, 4, 3, 3)
         to_mount = np.einsum('kja,jb->kab', self._mount_rot, rot.T)  # O -> mount, (6, 3, 3)
         up = to_mount[:, :, 2] * self.gravity  # g_up (per kg) in each mount frame, (6, 3)
         # Gravity of the three links: J_c^T (m_c g_up), summed over the links.
         tau = np.einsum('l,klij,ki->kj', self._mass, jac[:, :3], up)
         if contact_forces is None:
             stance = feet[:, 2] <= SWING_HEIGHT
-            com = self.centre_of_mass(q, body_xyz, rpy)
+            com = self._centre_of_mass(pos, body_xyz, rot)
             normal = support_forces(feet[:, :2], stance, com[:2], self.total_mass * self.gravity)
         else:
             normal = np.asarray(contact_forces, dtype=float)
@@ -359,8 +373,8 @@ class LoadCompensation:
         tau = self.torques(q, feet, body_xyz, rpy, contact_forces) + self.inertial_torques(acc)
         step = self.max_offset_rate * max(float(dt), 0.0)
         target = self.offsets(tau, kp)
-        self._offset = np.clip(target, self._offset - step, self._offset + step)
-        return np.clip(q + self._offset, self._lower, self._upper)
+        self._offset = target.clip(self._offset - step, self._offset + step)  # = np.clip
+        return (q + self._offset).clip(self._lower, self._upper)
 
 
 def _armature(armature: ArrayLike) -> np.ndarray:
@@ -472,9 +486,6 @@ class CommandCompensation:
         ramp or a step carries its share. Switched off with no offset left: ``angles``
         itself."""
         q = np.asarray(angles, dtype=float)
-        if ground is not None:
-            feet = np.array(feet, dtype=float)
-            feet[:, 2] -= np.asarray(ground, dtype=float)
         first = self._last_t is None
         dt = 0.0 if first else float(t) - self._last_t
         self._last_t = float(t)
@@ -482,10 +493,13 @@ class CommandCompensation:
             self._lc.restart_motion()
             dt = min(max(dt, 0.0), self.max_gap)
         if not self.ready:
-            if not np.any(self._lc.offset):
+            if not self._lc._offset.any():  # (the offset itself, not the property's copy)
                 self._lc.restart_motion()
                 return q
             return self._lc.release(q, dt)
+        if ground is not None:  # only the compensation itself uses the feet
+            feet = np.array(feet, dtype=float)
+            feet[:, 2] -= np.asarray(ground, dtype=float)
         if first:  # dt 0: starts afresh
             return self._lc.update(q, feet, body_xyz, rpy, self._kp, 0.0)
         if dt <= 0.0:  # not after the previous command: hold the offset

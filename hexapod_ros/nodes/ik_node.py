@@ -163,7 +163,7 @@ class IKNode(Node):
                        header_stamp)
             return
         feet = np.array(feet)  # its own: not a view of the message bytes
-        if not np.all(np.isfinite(feet)):
+        if not np.isfinite(feet).all():
             self._drop('non-finite foot targets', header_stamp)
             return
         stamp = sec + nanosec * 1e-9

@@ -236,13 +236,13 @@ class LevelInputs:
         self.enabled = enabled
 
     def _on_imu(self, quat: np.ndarray) -> None:
-        if not (np.all(np.isfinite(quat)) and np.linalg.norm(quat) > 1e-6):
+        if not (np.isfinite(quat).all() and np.linalg.norm(quat) > 1e-6):
             self._drop('an IMU orientation that is not finite or is zero')
             return
         self._quat = np.array(quat)  # its own: not a view of the message bytes
 
     def _on_ground(self, g: np.ndarray) -> None:
-        if g.shape != (names.NUM_LEGS,) or not np.all(np.isfinite(g)):
+        if g.shape != (names.NUM_LEGS,) or not np.isfinite(g).all():
             self._drop(f'ground estimates with {g.size} values or a non-finite one')
             return
         self._ground = np.array(g)
