@@ -127,6 +127,11 @@ class SwingProfile:
             [_monotone_slopes(self.keyframes[:, c], h) for c in range(2)], axis=1
         )
         self.slopes.setflags(write=False)
+        # Per keyframe interval i: (y_i, d_i, y_i+1, d_i+1), ``(s, 4, 2)``, for one lookup a call.
+        self._ends = np.stack(
+            [self.keyframes[:-1], self.slopes[:-1], self.keyframes[1:], self.slopes[1:]], axis=1
+        )
+        self._h = 1.0 / self.s
 
     @property
     def apex(self) -> float:
@@ -139,18 +144,18 @@ class SwingProfile:
         :param tau: swing progress, any shape; clipped to ``[0, 1]``.
         :returns: ``(u, w)``, each of the shape of ``tau``: stride fraction and height fraction.
         """
-        tau = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
+        tau = np.asarray(tau, dtype=float).clip(0.0, 1.0)  # (np.clip without its wrapper)
         x = tau * self.s
-        i = np.minimum(np.floor(x).astype(int), self.s - 1)
+        i = np.minimum(x.astype(int), self.s - 1)  # x >= 0: truncation is the floor
         r = x - i  # local parameter in [0, 1]
         r2, r3 = r * r, r * r * r
         h00 = 2.0 * r3 - 3.0 * r2 + 1.0
         h10 = r3 - 2.0 * r2 + r
         h01 = -2.0 * r3 + 3.0 * r2
         h11 = r3 - r2
-        h = 1.0 / self.s
-        y0, y1 = self.keyframes[i], self.keyframes[i + 1]
-        d0, d1 = self.slopes[i], self.slopes[i + 1]
+        h = self._h
+        ends = self._ends[i]
+        y0, d0, y1, d1 = ends[..., 0, :], ends[..., 1, :], ends[..., 2, :], ends[..., 3, :]
         out = (
             h00[..., None] * y0
             + (h10 * h)[..., None] * d0

@@ -40,7 +40,8 @@ apply from each leg's next swing on; a new step length changes the speed limit, 
 follows with the acceleration limits.  :meth:`GaitEngine.set_neutral` is latched the same way.
 
 Time is split into sub-steps of at most :data:`MAX_PHASE_STEP` cycles, so one long ``step(dt)``
-equals many short ones.  Pure numpy; vectorised over the six legs.
+equals many short ones.  Pure numpy; vectorised over the six legs (``np.count_nonzero`` of a
+six-leg mask stands for its ``any()``: the same answer, a fraction of the call overhead).
 """
 
 from __future__ import annotations
@@ -150,6 +151,8 @@ class GaitEngine:
         self._legs = LegStepper(feet, self._neutral, self._profile)
         self._cmd = np.zeros(3)
         self._twist = np.zeros(3)
+        # (what _clamp(_cmd) was computed from, by identity, and its result)
+        self._clamped: tuple[tuple[object, ...], np.ndarray] | None = None
         self._standing = self._at_rest()
 
     # ------------------------------------------------------------------ read-only state
@@ -407,7 +410,7 @@ class GaitEngine:
         sensed = None if contacts is None else check_contacts(contacts)
         measured = None if soles is None else check_soles(soles)
         self._legs.sense(sensed, self._params, measured, dt)
-        if self._standing and self._legs.reaching.any():  # a landing found no ground
+        if self._standing and np.count_nonzero(self._legs.reaching):  # a landing found no ground
             self._standing = False
         max_step = MAX_PHASE_STEP * self._params.cycle_time
         n_sub = max(1, math.ceil(dt / max_step - 1e-9))
@@ -419,7 +422,7 @@ class GaitEngine:
     def _substep(self, h: float) -> None:
         """One sub-step of ``h`` seconds: twist, state machine, legs, phase."""
         self._update_twist(h)
-        walk = bool(self._cmd.any() or self._twist.any())
+        walk = bool(np.count_nonzero(self._cmd) or np.count_nonzero(self._twist))
         if self._standing:
             if self._pending is not None:
                 self._switch_standing()
@@ -428,12 +431,14 @@ class GaitEngine:
             self._phase = 0.0  # restart: the legs with offset 0 lift on this tick
             self._standing = False
         elif (
-            self._pending is not None and not self._legs.in_air.any() and self._fits(self._pending)
+            self._pending is not None
+            and not np.count_nonzero(self._legs.in_air)
+            and self._fits(self._pending)
         ):
             self._switch_walking()
 
         # The gait clock stops while a foot reaches down for missing ground.
-        dphase = 0.0 if self._legs.holding.any() else h / self._params.cycle_time
+        dphase = 0.0 if self._holding() else h / self._params.cycle_time
         self._legs.advance(
             h,
             dphase,
@@ -456,10 +461,14 @@ class GaitEngine:
         else:  # idle: only legs away from their rest point step
             off = self._legs.feet - self._rest_points()
             needed = np.einsum('ij,ij->i', off, off) > NEUTRAL_TOLERANCE**2
-        blocked = (self._pending is not None and self._fits(self._pending)) or bool(
-            self._legs.holding.any()
-        )
+        blocked = (self._pending is not None and self._fits(self._pending)) or self._holding()
         return needed & (not blocked)
+
+    def _holding(self) -> bool:
+        """Whether the gait clock waits for a foot reaching down (the legs' ``holding``, only
+        looked at when a foot reaches down at all)."""
+        legs = self._legs
+        return bool(np.count_nonzero(legs.reaching) and np.count_nonzero(legs.holding))
 
     def _rest_points(self) -> np.ndarray:
         """``(6, 3)`` where each foot stands when the engine is at rest [m, O]: its neutral
@@ -469,16 +478,16 @@ class GaitEngine:
         rest = self._neutral.copy()
         rest[:, 2] += legs.ground_offset
         hanging = legs.hanging
-        if hanging.any():
+        if np.count_nonzero(hanging):
             rest[hanging, 2] = legs.feet[hanging, 2]
         return rest
 
     def _at_rest(self) -> bool:
         legs = self._legs
         return bool(
-            not legs.in_air.any()
-            and not self._cmd.any()
-            and not self._twist.any()
+            not np.count_nonzero(legs.in_air)
+            and not np.count_nonzero(self._cmd)
+            and not np.count_nonzero(self._twist)
             and np.all(
                 np.linalg.norm(legs.feet - self._rest_points(), axis=1) <= NEUTRAL_TOLERANCE
             )
@@ -494,9 +503,19 @@ class GaitEngine:
         p = self._params
         return twist_fits(self._twist, self._neutral, pattern.duty, p.cycle_time, p.step_length)
 
+    def _clamped_command(self) -> np.ndarray:
+        """``_clamp(_cmd)``, computed again only when what it depends on has changed (the
+        command, the neutral points, the patterns or the parameters; all replaced, never
+        modified in place).  Do not modify the result."""
+        key = (self._cmd, self._neutral, self._pattern, self._pending, self._params)
+        last = self._clamped
+        if last is None or any(a is not b for a, b in zip(last[0], key, strict=True)):
+            self._clamped = (key, self._clamp(self._cmd))
+        return self._clamped[1]
+
     def _update_twist(self, h: float) -> None:
-        target = self._clamp(self._cmd)
-        if not self._standing:
+        target = self._clamped_command()
+        if not self._standing and np.count_nonzero(target):  # (a zero target passes as is)
             pat, p = self._pattern, self._params
             wait = time_to_lift(pat.local_phase(self._phase), pat.swing_fraction, p.cycle_time)
             legs = self._legs

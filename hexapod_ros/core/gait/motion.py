@@ -28,19 +28,27 @@ def se2_motion(twist: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray
     """
     vx, vy, wz = twist
     t = np.asarray(t, dtype=float)
-    d = np.empty((*t.shape, 2))
     if wz == 0.0:  # pure translation
-        d[..., 0] = t * vx
-        d[..., 1] = t * vy
-        return np.ones_like(t), np.zeros_like(t), d
+        return np.ones(t.shape), np.zeros(t.shape), np.multiply.outer(t, twist[:2])
+    d = np.empty((*t.shape, 2))
     theta = wz * t
     half = theta / 2.0
-    sinc_half = np.sinc(half / np.pi)  # sin(theta/2) / (theta/2), exact at 0
-    a = np.sinc(theta / np.pi)  # sin(theta) / theta
+    sinc_half = _sinc(half / np.pi)  # sin(theta/2) / (theta/2), exact at 0
+    a = _sinc(theta / np.pi)  # sin(theta) / theta
     b = half * sinc_half * sinc_half  # (1 - cos theta) / theta
     d[..., 0] = t * (a * vx - b * vy)
     d[..., 1] = t * (b * vx + a * vy)
     return np.cos(theta), np.sin(theta), d
+
+
+_EPS = np.finfo(float).eps
+
+
+def _sinc(x: np.ndarray) -> np.ndarray:
+    """``np.sinc`` of a float array, the same operations without its overhead."""
+    y = np.pi * x
+    y = np.where(y, y, _EPS)
+    return np.sin(y) / y
 
 
 def planted_after(points: np.ndarray, twist: np.ndarray, t: np.ndarray) -> np.ndarray:

@@ -40,7 +40,9 @@ moved to its real foot is blended in at :data:`BLEND_SPEED`.  The rules are in
 the ground estimates (offsets, 0 at first) do not change.
 
 Positions in the ground frame O [m], times [s], phases [cycles].  Pure numpy; vectorised over
-the six legs (one ``swing_point`` call per smooth factor in use, normally one).
+the six legs (one ``swing_point`` call per smooth factor in use, normally one;
+``np.count_nonzero`` of a six-leg mask stands for its ``any()``: the same answer, a fraction of
+the call overhead).
 """
 
 from __future__ import annotations
@@ -232,7 +234,7 @@ class LegStepper:
                     & (self._down_time >= SETTLED_CONTACT)
                     & (np.abs(measured[:, 2] - planned) > tol)
                 )
-                if drift.any():
+                if np.count_nonzero(drift):
                     self._ground[drift] = measured[drift, 2] - self._swing_neutral[drift, 2]
                     self._settling |= drift
                     planned = self.planned_height()
@@ -241,27 +243,10 @@ class LegStepper:
         # drags, or a body that sinks onto it, keeps its contact from the lift-off on).
         self._airborne |= self._in_swing & ~contacts
         new = contacts & self._in_swing & self._airborne
-        if measured is not None:  # a foot held back by what it met: lift it over
-            new &= ~self._step_over(new, measured, planned, params)
-            # ... and one held back too late to step over stands on no top: what it meets is
-            # a face, so the contact is no touchdown (the swing goes on, down the face).
-            new &= ~self._held_back(measured, planned, tol)
-        early, on_plan = early_touchdown(new, self._tau, at, planned, tol)
-        self._felt |= on_plan
-        if early.any():  # stop descending: stance from here, and this is the leg's ground
-            self._in_swing &= ~early
-            self._tau[early] = 0.0
-            self._elapsed[early] = 0.0
-            self._landed_early |= early
-            self._ground[early] = at[early] - self._swing_neutral[early, 2]
-            if measured is not None:  # the foot stays where it touched (not pushing on into
-                # what it met), and its target goes to the ground the sole measured
-                moved = self._feet[early].copy()
-                moved[:, :2] = measured[early, :2]
-                self._snap(early, moved)
-                self._settling |= early
+        if np.count_nonzero(new):  # a swinging foot met something (on most ticks none did)
+            self._touch(new, measured, at, planned, tol, params)
         found = self._reaching & contacts
-        if found.any():  # a reaching foot found the ground: stance from here, on that ground
+        if np.count_nonzero(found):  # a reaching foot found the ground: stance on that ground
             if measured is None:
                 self._ground[found] = z[found] - self._swing_neutral[found, 2]
             else:  # measured: off plan beyond the band is new ground, within it the plan's
@@ -280,6 +265,39 @@ class LegStepper:
         if params.max_reach_down > 0.0:  # a landing without contact: reach down
             self._reaching |= waiting
         self._unconfirmed = lagging
+
+    def _touch(
+        self,
+        new: np.ndarray,
+        measured: np.ndarray | None,
+        at: np.ndarray,
+        planned: np.ndarray,
+        tol: float,
+        params: GaitParams,
+    ) -> None:
+        """The ``new`` contacts of swinging feet (``(6,)`` bool): a step-over, an early
+        touchdown, or contact on plan (:meth:`sense`; ``at``: the feet's heights in O [m])."""
+        if measured is not None:  # a foot held back by what it met: lift it over
+            held = self._held_back(measured, planned, tol)
+            new &= ~self._step_over(new, held, measured, params)
+            # ... and one held back too late to step over stands on no top: what it meets is
+            # a face, so the contact is no touchdown (the swing goes on, down the face).  (A
+            # foot that stepped over is no longer held back: its target is at its sole.)
+            new &= ~held
+        early, on_plan = early_touchdown(new, self._tau, at, planned, tol)
+        self._felt |= on_plan
+        if np.count_nonzero(early):  # stop descending: stance from here, on the leg's ground
+            self._in_swing &= ~early
+            self._tau[early] = 0.0
+            self._elapsed[early] = 0.0
+            self._landed_early |= early
+            self._ground[early] = at[early] - self._swing_neutral[early, 2]
+            if measured is not None:  # the foot stays where it touched (not pushing on into
+                # what it met), and its target goes to the ground the sole measured
+                moved = self._feet[early].copy()
+                moved[:, :2] = measured[early, :2]
+                self._snap(early, moved)
+                self._settling |= early
 
     def forget_ground(self) -> None:
         """Drop every ground estimate and contact state: back to the plan's heights (feet in
@@ -348,8 +366,10 @@ class LegStepper:
         self._landed_early &= lp_old < sw
         crossed = stance0 & (lp_old >= sw) & (lp_adv >= 1.0 - PHASE_TOL)
         late = stance0 & may_lift_late(lp_old, sw) & ~self._landed_early
-        lift = (crossed | late) & allowed
-        any_lift = bool(lift.any())
+        lift = crossed | late
+        if allowed is not True:
+            lift &= allowed
+        any_lift = bool(np.count_nonzero(lift))
 
         # Stance time of every leg within this sub-step [s]: all of it for legs that stay down,
         # the part before the crossing for lifting legs (0 for a late lift), the part after
@@ -377,10 +397,11 @@ class LegStepper:
         if self._sensing:  # a landing by plan that felt no contact waits for one
             self._unconfirmed |= touchdown & ~self._felt
         self._in_swing = (swinging & ~touchdown) | lift
-        if touchdown.any() or self._in_swing.any():
+        if np.count_nonzero(touchdown) or np.count_nonzero(self._in_swing):
             touch = planted_before(self._swing_neutral, twist, self._swing_t_half)
             touch[:, 2] += self._ground
-            self._feet[touchdown] = touch[touchdown]
+            if np.count_nonzero(touchdown):
+                self._feet[touchdown] = touch[touchdown]
             self._feet = planted_after(self._feet, twist, np.minimum(t_stance, h))
             if any_lift:
                 self._lift[lift] = self._feet[lift]
@@ -389,17 +410,17 @@ class LegStepper:
             self._tau = np.where(
                 sw_legs, np.minimum(self._elapsed / (sw - self._lift_lp), 1.0), 0.0
             )
-            if sw_legs.any():
+            if np.count_nonzero(sw_legs):
                 self._swing(sw_legs, touch)
         else:
             self._feet = planted_after(self._feet, twist, np.minimum(t_stance, h))
             self._tau[:] = 0.0
             self._elapsed[:] = 0.0
-        if self._reaching.any():
+        if np.count_nonzero(self._reaching):
             self._reach(h, params)
-        if self._settling.any():
+        if np.count_nonzero(self._settling):
             self._settle(h, params)
-        if self._blend.any():
+        if np.count_nonzero(self._blend):
             size = np.linalg.norm(self._blend, axis=1, keepdims=True)
             keep = np.maximum(size - BLEND_SPEED * h, 0.0)
             self._blend *= np.divide(keep, size, out=np.zeros_like(size), where=size > 0)
@@ -407,12 +428,14 @@ class LegStepper:
     def _swing(self, legs: np.ndarray, touch: np.ndarray) -> None:
         """Put the swinging ``legs`` on their cycloid from lift-off to ``touch`` at their tau."""
         used = self._swing_s[legs]
-        groups = [int(used[0])] if np.all(used == used[0]) else np.unique(used).tolist()
+        single = not np.count_nonzero(used != used[0])
+        groups = [int(used[0])] if single else np.unique(used).tolist()
         for s in groups:  # one group per smooth factor in the air (normally one)
-            m = legs & (self._swing_s == s)
-            self._feet[m] = swing_point(
-                self._lift[m], touch[m], self._tau[m], self._swing_height[m], self._profiles[s]
-            )
+            m = legs if single else legs & (self._swing_s == s)
+            # Evaluated for all six legs, kept for ``m`` (elementwise: the same values, fewer
+            # index operations).
+            at = swing_point(self._lift, touch, self._tau, self._swing_height, self._profiles[s])
+            self._feet[m] = at[m]
         if len(self._profiles) > len(groups):  # forget profiles no swing uses any more
             self._profiles = {s: self._profiles[s] for s in groups}
 
@@ -425,21 +448,26 @@ class LegStepper:
         return self._in_swing & (lag > BLOCKED_LAG) & (measured[:, 2] - planned > tol)
 
     def _step_over(
-        self, new: np.ndarray, measured: np.ndarray, planned: np.ndarray, params: GaitParams
+        self,
+        new: np.ndarray,
+        held: np.ndarray,
+        measured: np.ndarray,
+        params: GaitParams,
     ) -> np.ndarray:
         """The elevator reflex: a swinging foot that meets something above its planned ground
         while it is still held back from its target (more than :data:`BLOCKED_LAG` behind it
         horizontally: it hit the face of an obstacle, not a top to stand on), early enough in
         its swing, starts its swing again from where it is, over the rest of its window, aimed
         at the height it hit (what it met reaches at least that high) and rising a step height
-        above it.  Returns the legs that did (at most :data:`MAX_STEP_OVERS` per swing)."""
+        above it.  Returns the legs that did (at most :data:`MAX_STEP_OVERS` per swing).
+        ``held``: :meth:`_held_back` with ``params.touchdown_tolerance``."""
         blocked = (
             new
-            & self._held_back(measured, planned, params.touchdown_tolerance)
+            & held
             & (self._tau <= STEP_OVER_UNTIL)
             & (self._step_overs < MAX_STEP_OVERS)
         )
-        if blocked.any():
+        if np.count_nonzero(blocked):
             b = blocked
             self._lift[b, :2] = measured[b, :2]  # back to the real foot: stop pushing on
             self._lift[b, 2] = self._feet[b, 2]

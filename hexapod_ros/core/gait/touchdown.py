@@ -109,7 +109,7 @@ def contacts_from_forces(forces: ArrayLike, threshold: float) -> np.ndarray:
     :raises ValueError: unless ``forces`` is six finite numbers.
     """
     f = np.asarray(forces, dtype=float) if _numeric(forces) else None
-    if f is None or f.shape != (names.NUM_LEGS,) or not np.all(np.isfinite(f)):
+    if f is None or f.shape != (names.NUM_LEGS,) or not np.isfinite(f).all():
         raise ValueError(
             f'foot forces must be {names.NUM_LEGS} finite numbers [N], one per leg, got '
             f'{_describe(forces)}'
@@ -129,13 +129,15 @@ def sole_positions(feet_base: ArrayLike, body_quat: ArrayLike) -> np.ndarray:
     """
     f = np.asarray(feet_base, dtype=float) if _numeric(feet_base) else None
     q = np.asarray(body_quat, dtype=float) if _numeric(body_quat) else None
-    if f is None or f.shape != (names.NUM_LEGS, 3) or not np.all(np.isfinite(f)):
+    if f is None or f.shape != (names.NUM_LEGS, 3) or not np.isfinite(f).all():
         raise ValueError(f'feet_base must be a finite ({names.NUM_LEGS}, 3) array [m], got '
                          f'{_describe(feet_base)}')
-    if q is None or q.shape != (4,) or not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-9:
+    ok = q is not None and q.shape == (4,) and bool(np.isfinite(q).all())
+    norm = np.linalg.norm(q) if ok else 0.0
+    if not (ok and norm >= 1e-9):
         raise ValueError(f'body_quat must be four finite numbers (x, y, z, w), not all 0, got '
                          f'{_describe(body_quat)}')
-    x, y, z, w = q / np.linalg.norm(q)
+    x, y, z, w = (q / norm).tolist()  # Python floats: the same arithmetic, less overhead
     r = np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
@@ -153,6 +155,8 @@ def check_soles(soles: ArrayLike) -> np.ndarray:
 
     :raises ValueError: unless it is a finite ``(6, 3)`` array.
     """
+    if _is_array(soles, np.float64, (names.NUM_LEGS, 3)) and np.isfinite(soles).all():
+        return soles.copy()  # the common case, without the generic checks' overhead
     a = np.asarray(soles, dtype=float) if _numeric(soles) else None
     if a is None or a.shape != (names.NUM_LEGS, 3) or not np.all(np.isfinite(a)):
         raise ValueError(
@@ -190,27 +194,34 @@ class Placement:
         self.theta = 0.0
         self.shift = np.zeros(3)
         self.valid = False
+        self._rot_theta: str | None = None  # the turn ``_rot`` was made for (float.hex: -0 is
+        self._rot = np.eye(2)  # not 0 there)
 
     def fit(self, soles: np.ndarray, targets: np.ndarray, ground: np.ndarray,
             reference: np.ndarray) -> bool:
         """Refit on the ``reference`` legs (``(6,)`` bool); returns whether there were any (the
         last fit holds otherwise)."""
-        n = int(reference.sum())
+        n = np.count_nonzero(reference)
         if n == 0:
             return False
         m, t = soles[reference], targets[reference]
+        # (``sum / n`` is ``mean`` without its overhead: the same sum, the same division.)
         if n >= 2:
-            mc, tc = m[:, :2] - m[:, :2].mean(0), t[:, :2] - t[:, :2].mean(0)
-            self.theta = float(np.arctan2(np.sum(mc[:, 0] * tc[:, 1] - mc[:, 1] * tc[:, 0]),
-                                          np.sum(mc[:, 0] * tc[:, 0] + mc[:, 1] * tc[:, 1])))
-        xy = (t[:, :2] - self._turn(m[:, :2])).mean(0)
-        self.shift = np.array([xy[0], xy[1], np.median(ground[reference] - m[:, 2])])
+            m_xy, t_xy = m[:, :2], t[:, :2]
+            mc, tc = m_xy - m_xy.sum(0) / n, t_xy - t_xy.sum(0) / n
+            self.theta = float(np.arctan2((mc[:, 0] * tc[:, 1] - mc[:, 1] * tc[:, 0]).sum(),
+                                          (mc[:, 0] * tc[:, 0] + mc[:, 1] * tc[:, 1]).sum()))
+        xy = (t[:, :2] - self._turn(m[:, :2])).sum(0) / n
+        self.shift = np.array([xy[0], xy[1], _median(ground[reference] - m[:, 2])])
         self.valid = True
         return True
 
     def _turn(self, xy: np.ndarray) -> np.ndarray:
-        c, s = np.cos(self.theta), np.sin(self.theta)
-        return xy @ np.array([[c, s], [-s, c]])
+        key = float(self.theta).hex()
+        if self._rot_theta != key:  # the turn's matrix, once per new turn
+            c, s = np.cos(self.theta), np.sin(self.theta)
+            self._rot, self._rot_theta = np.array([[c, s], [-s, c]]), key
+        return xy @ self._rot
 
     def apply(self, soles: np.ndarray) -> np.ndarray:
         """``(6, 3)`` the measured soles in O [m]."""
@@ -220,11 +231,24 @@ class Placement:
         return out
 
 
+def _median(x: np.ndarray) -> np.floating:
+    """``np.median`` of a short 1-d float array without NaNs, without its overhead: the same
+    partition and the same mean of the middle one or two values (a sum, as ``mean``: -0 is
+    summed to 0)."""
+    n = len(x)
+    k = n // 2
+    if n % 2:
+        return np.partition(x, [k, -1])[k : k + 1].sum()
+    return np.partition(x, [k - 1, k, -1])[k - 1 : k + 1].sum() / 2
+
+
 def check_contacts(contacts: ArrayLike) -> np.ndarray:
     """``contacts`` as a new ``(6,)`` bool array.
 
     :raises ValueError: unless it is six booleans (or six 0 / 1), one per leg.
     """
+    if _is_array(contacts, np.bool_, (names.NUM_LEGS,)):
+        return contacts.copy()  # the common case, without the generic checks' overhead
     c = np.asarray(contacts) if _numeric(contacts) else None
     ok = c is not None and c.shape == (names.NUM_LEGS,)
     if ok and c.dtype != bool:
@@ -268,6 +292,11 @@ def reach_down(
     limit = planned - max_reach
     z_new = np.maximum(z - speed * h, limit)
     return z_new, z_new <= limit
+
+
+def _is_array(value: object, dtype: type, shape: tuple[int, ...]) -> bool:
+    """True for an ndarray of ``dtype`` and ``shape`` (what a check would turn it into)."""
+    return isinstance(value, np.ndarray) and value.dtype == dtype and value.shape == shape
 
 
 def _numeric(value: object) -> bool:

@@ -65,7 +65,7 @@ def stride_scale(
     n = neutral
     sx = vx - wz * n[:, 1]
     sy = vy + wz * n[:, 0]
-    stride = float(np.max(np.hypot(sx, sy))) * duty * cycle_time
+    stride = float(np.hypot(sx, sy).max()) * duty * cycle_time
     if stride <= step_length:
         return 1.0
     return step_length / stride
@@ -79,12 +79,18 @@ def twist_fits(
 
 
 def along_track(
-    feet: np.ndarray, neutral: np.ndarray, sx: np.ndarray, sy: np.ndarray, moving: np.ndarray
+    feet: np.ndarray,
+    neutral: np.ndarray,
+    sx: np.ndarray,
+    sy: np.ndarray,
+    moving: np.ndarray,
+    speed: np.ndarray | None = None,
 ) -> np.ndarray:
     """``(...)`` how far each foot is ahead of its neutral point along its velocity
-    ``(sx, sy)`` [m] (0 where not ``moving``)."""
+    ``(sx, sy)`` [m] (0 where not ``moving``); ``speed``: ``np.hypot(sx, sy)`` if known."""
     off = feet - neutral
-    speed = np.hypot(sx, sy)
+    if speed is None:
+        speed = np.hypot(sx, sy)
     return (off[:, 0] * sx + off[:, 1] * sy) / np.where(moving, speed, 1.0)
 
 
@@ -105,7 +111,7 @@ def trailing(
     sx, sy = foot_velocity(twist, neutral)
     speed = np.hypot(sx, sy)
     moving = (speed > _MOVING_SPEED) & ~in_swing
-    pos = along_track(feet, neutral, sx, sy, moving)
+    pos = along_track(feet, neutral, sx, sy, moving, speed)
     return np.where(moving, speed * wait - pos, -np.inf)
 
 
@@ -127,18 +133,19 @@ def governor(
     :param wait: ``(6,)`` time until each leg's next lift-off [s].
     :param step_length: [m].
     """
-    if not target.any():
+    if not np.count_nonzero(target):
         return 1.0
     sx, sy = foot_velocity(target, neutral)
     speed = np.hypot(sx, sy)
     moving = (speed > _MOVING_SPEED) & ~in_swing
-    if not moving.any():
+    if not np.count_nonzero(moving):
         return 1.0
-    pos = along_track(feet, neutral, sx, sy, moving)
+    pos = along_track(feet, neutral, sx, sy, moving, speed)
     room = pos + (0.5 + GOVERNOR_MARGIN) * step_length
     need = speed * wait
-    bound = np.where(moving & (need > 0.0), room / np.where(need > 0.0, need, 1.0), np.inf)
-    return min(max(float(np.min(bound)), 0.0), 1.0)
+    due = need > 0.0
+    bound = np.where(moving & due, room / np.where(due, need, 1.0), np.inf)
+    return min(max(float(bound.min()), 0.0), 1.0)
 
 
 def ramp(twist: np.ndarray, target: np.ndarray, max_dv: float, max_dw: float) -> np.ndarray:
@@ -149,6 +156,8 @@ def ramp(twist: np.ndarray, target: np.ndarray, max_dv: float, max_dw: float) ->
     :param twist, target: ``(3,)`` [m/s, m/s, rad/s].
     :returns: a new ``(3,)`` array.
     """
+    if max_dv >= 0.0 and max_dw >= 0.0 and not np.count_nonzero(twist != target):
+        return target.copy()  # steady: what the steps below return then
     dv = target[:2] - twist[:2]
     norm = float(np.hypot(dv[0], dv[1]))
     if norm > max_dv:
