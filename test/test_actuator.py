@@ -75,3 +75,30 @@ def test_default_settings_come_from_the_servo() -> None:
         f'defaults: the servo armature, no added damping or friction; got {s}'
     )
     assert act.TORQUE_SPEED_LIMIT is True, 'the torque-speed limit is on by default'
+
+
+@pytest.mark.parametrize('stall, no_load', [(STALL, NO_LOAD), (STALL, 0.5), (0.0, NO_LOAD),
+                                            (STALL, math.inf), (math.inf, NO_LOAD),
+                                            (STALL, 0.0), (STALL, -NO_LOAD)])
+def test_torque_speed_limit_object_gives_the_function_bit_for_bit(stall, no_load) -> None:
+    """TorqueSpeedLimit (the simulation's, at every physics step) computes the function's
+    values exactly, for speeds and torques at and past every edge, NaN and inf included."""
+    speeds = [0.0, -0.0, 5e-324, -1e-300, NO_LOAD, -NO_LOAD, 2 * NO_LOAD, -2 * NO_LOAD, 1.5,
+              -1.5, 1e308, -1e308, math.inf, -math.inf, math.nan]
+    torques = [0.0, -0.0, STALL, -STALL, 0.5 * STALL, -0.5 * STALL, 2 * STALL, 1e-320,
+               math.inf, -math.inf, math.nan]
+    pairs = np.array([(t, v) for t in torques for v in speeds])
+    rng = np.random.default_rng(3)
+    random = np.column_stack([rng.normal(0.0, STALL, 2000), rng.normal(0.0, 2 * NO_LOAD, 2000)])
+    random[::7] = 0.0
+    tau, qdot = np.concatenate([pairs, random]).T
+    n = tau.size
+    limit = act.TorqueSpeedLimit(np.full(n, stall), np.full(n, no_load))
+    out = np.empty(n)
+    with np.errstate(all='ignore'):
+        want = act.torque_speed_limit(tau, qdot, np.full(n, stall), np.full(n, no_load))
+        got = limit(tau, qdot, out=out)
+    assert got is out, 'the result goes into out'
+    differ = np.flatnonzero(got.view(np.int64) != want.view(np.int64))
+    assert differ.size == 0, (
+        f'stall {stall}, no-load {no_load}: differs at {[(tau[i], qdot[i]) for i in differ]}')

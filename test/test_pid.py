@@ -156,3 +156,26 @@ def test_update_returns_a_new_array() -> None:
     b = pid.update(np.full(N, 2.0), np.zeros(N), np.zeros(N), DT)
     assert a[0] == 1.0, f'an earlier output must not be overwritten by a later update, got {a[0]}'
     assert b[0] == 2.0, f'expected 2.0, got {b[0]}'
+
+
+def test_update_is_the_docstring_arithmetic_bit_for_bit() -> None:
+    """The buffered update computes the module docstring's formulas in their order, exactly
+    (np.clip as the reference), also after a change of the limits."""
+    rng = np.random.default_rng(7)
+    kp, ki, kd = rng.uniform(0.0, 100.0, (3, N))
+    limit, i_clamp = rng.uniform(0.0, 30.0, N), rng.uniform(0.0, 5.0, N)
+    pid = PID(N, kp, ki, kd, effort_limit=limit, i_clamp=i_clamp)
+    i_term = np.zeros(N)
+    for step in range(200):
+        if step == 100:
+            limit, i_clamp = rng.uniform(0.0, 30.0, N), rng.uniform(0.0, 5.0, N)
+            pid.set_limits(limit, i_clamp)
+            i_term = np.clip(i_term, -i_clamp, i_clamp)
+        target, q = rng.normal(0.0, 1.0, N), rng.normal(0.0, 1.0, N)
+        qdot, dt = rng.normal(0.0, 3.0, N), float(rng.uniform(1e-4, 1e-2))
+        e = target - q
+        i_term = np.clip(i_term + ki * e * dt, -i_clamp, i_clamp)
+        want = np.clip(kp * e + i_term - kd * qdot, -limit, limit)
+        got = pid.update(target, q, qdot, dt)
+        assert got.tobytes() == want.tobytes(), f'step {step}: {got} != {want}'
+        assert pid.integral.tobytes() == i_term.tobytes(), f'step {step}: integral differs'

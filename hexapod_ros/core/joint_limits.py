@@ -27,6 +27,8 @@ Pure numpy; no ROS.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -63,11 +65,15 @@ class JointLimits:
 
     def accepts_joint(self, i: int, value: float, slack: float = COMMAND_SLACK) -> bool:
         """Whether the command ``value`` [rad] for joint ``i`` is taken."""
-        return bool(np.isfinite(value) and self.lower[i] - slack <= value <= self.upper[i] + slack)
+        # math and Python floats (item): numpy's scalar calls cost more (18 commands a tick)
+        return bool(math.isfinite(value)
+                    and self.lower.item(i) - slack <= value <= self.upper.item(i) + slack)
 
     def clip(self, q: ArrayLike, out: np.ndarray | None = None) -> np.ndarray:
         """(n,) the commands ``q`` [rad] clipped to the ranges (into ``out`` if given)."""
-        return np.clip(np.asarray(q, float), self.lower, self.upper, out=out)
+        # np.minimum(np.maximum(...)): np.clip's values (NaN included) without its Python wrapper
+        clipped = np.maximum(np.asarray(q, float), self.lower, out=out)
+        return np.minimum(clipped, self.upper, out=clipped)
 
     def allowed(self, i: int, slack: float = COMMAND_SLACK) -> str:
         """What joint ``i`` takes, in words (for the reason a command was dropped)."""

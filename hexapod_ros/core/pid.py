@@ -18,6 +18,7 @@ Pure numpy, no ROS.  One call updates all N joints.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,8 +73,12 @@ class PID:
             if i_clamp is None
             else self._vector(i_clamp, 'i_clamp', allow_inf=True)
         )
+        # the negated limits, kept with them (set_limits): update's clamps need both
+        self._neg_limit = -self._limit
+        self._neg_i_clamp = -self._i_clamp
         self._i_term = np.zeros(self._n)
         self._e = np.zeros(self._n)
+        self._tmp = np.zeros(self._n)
         self.set_gains(kp, ki, kd)
 
     def _vector(self, value: ArrayLike, what: str, allow_inf: bool = False) -> np.ndarray:
@@ -153,8 +158,10 @@ class PID:
         icl = None if i_clamp is None else self._vector(i_clamp, 'i_clamp', True)
         if lim is not None:
             self._limit[:] = lim
+            np.negative(self._limit, out=self._neg_limit)
         if icl is not None:
             self._i_clamp[:] = icl
+            np.negative(self._i_clamp, out=self._neg_i_clamp)
             np.clip(self._i_term, -self._i_clamp, self._i_clamp, out=self._i_term)
 
     def reset(self) -> None:
@@ -171,14 +178,21 @@ class PID:
         :returns: (n,) joint torques [N m], clamped to ``effort_limit`` (a new array).
         :raises ValueError: ``dt`` is not a positive finite number.
         """
-        if not (dt > 0 and np.isfinite(dt)):
+        if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f'dt must be a positive finite number [s], got {dt}')
-        e = self._e
+        # The arithmetic of the module docstring in this order, into preallocated buffers
+        # (out=), and each clamp as np.minimum(np.maximum(...)): np.clip's Python wrapper
+        # costs more than the arithmetic on 18 joints, for the same values (NaN included).
+        e, tmp, i_term = self._e, self._tmp, self._i_term
         np.subtract(target, q, out=e)
-        self._i_term += self._ki * e * dt
-        np.clip(self._i_term, -self._i_clamp, self._i_clamp, out=self._i_term)
+        np.multiply(self._ki, e, out=tmp)
+        np.multiply(tmp, dt, out=tmp)
+        np.add(i_term, tmp, out=i_term)
+        np.maximum(i_term, self._neg_i_clamp, out=i_term)
+        np.minimum(i_term, self._i_clamp, out=i_term)
         tau = self._kp * e
-        tau += self._i_term
-        tau -= self._kd * np.asarray(qdot, dtype=float)
-        np.clip(tau, -self._limit, self._limit, out=tau)
-        return tau
+        tau += i_term
+        np.multiply(self._kd, qdot, out=tmp)
+        tau -= tmp
+        np.maximum(tau, self._neg_limit, out=tau)
+        return np.minimum(tau, self._limit, out=tau)

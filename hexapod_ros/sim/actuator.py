@@ -189,3 +189,58 @@ def torque_speed_limit(
     """
     lower, upper = torque_bounds(qdot, stall, no_load)
     return np.minimum(np.maximum(np.asarray(tau, dtype=float), lower), upper)
+
+
+class TorqueSpeedLimit:
+    """:func:`torque_speed_limit` for fixed ``stall`` and ``no_load``, bit for bit the same
+    values, computed in preallocated buffers (the simulation calls it at every physics step).
+
+    The two bounds are one (2, n) computation: row 0 the upper bound from the speed along +,
+    ``fmax(qdot, 0) / no_load``, row 1 the lower from the speed along -, the same as
+    ``fmin(qdot, 0) / -no_load``. A joint moving the other way (or at rest, or NaN: ``fmax`` and
+    ``fmin`` drop it) has speed 0 there, so its factor is ``1 - 0 = 1`` and its bound exactly
+    ``+stall`` / ``-stall``, as :func:`torque_bounds` selects; negating an operand of a division
+    or a product negates the result bit for bit, so ``(-stall) * c`` is ``-(stall * c)``. With
+    ``no_load > 0`` the factor is at most 1, so its clip at +1 is left out. For a ``stall``
+    that is not finite or a ``no_load`` that is not finite and > 0 (where NaN bounds can arise
+    and the sign of a NaN could differ) the call is :func:`torque_speed_limit` itself.
+
+    :param stall: (n,) stall torques [N m]; :param no_load: (n,) no-load speeds [rad/s].
+    """
+
+    def __init__(self, stall: ArrayLike, no_load: ArrayLike) -> None:
+        self._stall, self._no_load = (
+            np.array(a, dtype=float).reshape(-1)
+            for a in np.broadcast_arrays(np.asarray(stall, float), np.asarray(no_load, float)))
+        # where the identities above hold (and no bound can be NaN)
+        self._exact = bool(np.all(np.isfinite(self._stall)) and np.all(self._no_load > 0.0)
+                           and np.all(np.isfinite(self._no_load)))
+        # The constants as whole (2, n) arrays: a ufunc on same-shape arrays costs less than
+        # one that broadcasts a scalar or a row.
+        shape = (2, self._stall.size)
+        self._zero = np.zeros(self._stall.size)
+        self._one, self._minus_one = np.ones(shape), -np.ones(shape)
+        self._no_load2 = np.stack([self._no_load, -self._no_load])
+        self._stall2 = np.stack([self._stall, -self._stall])
+        self._bounds = np.empty(shape)
+        self._upper, self._lower = self._bounds  # row views
+        self._out = np.empty(self._stall.size)
+
+    def __call__(self, tau: np.ndarray, qdot: np.ndarray, out: np.ndarray | None = None
+                 ) -> np.ndarray:
+        """``tau`` [N m] clipped at speed ``qdot`` [rad/s], both (n,) float arrays, into
+        ``out`` ((n,); default a buffer of this object, overwritten by the next call)."""
+        if out is None:
+            out = self._out
+        if not self._exact:
+            out[...] = torque_speed_limit(tau, qdot, self._stall, self._no_load)
+            return out
+        b, upper, lower = self._bounds, self._upper, self._lower
+        np.fmax(qdot, self._zero, out=upper)
+        np.fmin(qdot, self._zero, out=lower)
+        np.divide(b, self._no_load2, out=b)  # the speeds along + and along -, / no_load
+        np.subtract(self._one, b, out=b)
+        np.maximum(b, self._minus_one, out=b)
+        np.multiply(self._stall2, b, out=b)
+        np.maximum(tau, lower, out=out)
+        return np.minimum(out, upper, out=out)

@@ -53,6 +53,15 @@ _DIVERGENCE_WARNINGS = (
 )
 
 
+def _run(adr: np.ndarray) -> slice | None:
+    """The addresses ``adr`` as a slice when they are one ascending run (indexing with it gives
+    a view, not a copy), else None."""
+    adr = np.asarray(adr).reshape(-1)
+    if adr.size == 0 or not np.array_equal(adr, np.arange(adr[0], adr[0] + adr.size)):
+        return None
+    return slice(int(adr[0]), int(adr[0]) + adr.size)
+
+
 def quat_xyzw_to_wxyz(q: ArrayLike) -> np.ndarray:
     """(x, y, z, w) -> (w, x, y, z)."""
     q = np.asarray(q, dtype=float)
@@ -115,8 +124,32 @@ class Simulation:
         self._tau = np.zeros(names.NUM_JOINTS)
         self.torque_speed_limit = bool(torque_speed_limit)
         self._no_load = hexapod_model.geometry.velocity.reshape(-1).copy()
+        self._limit = actuator.TorqueSpeedLimit(hexapod_model.effort_limit, self._no_load)
         self._actuator = hexapod_model.actuator
         self._force6 = np.zeros(6)
+        # (x, y, z, w) read from MuJoCo's (w, x, y, z) by one array index (it copies)
+        wxyz_to_xyzw = np.array([1, 2, 3, 0])
+        self._base_quat_xyzw = self._fq + 3 + wxyz_to_xyzw
+        self._imu_quat_xyzw = hexapod_model.imu_quat_adr + wxyz_to_xyzw
+        self._is_ground = hexapod_model.is_ground.tolist()
+        self._geom_leg = hexapod_model.geom_leg.tolist()
+        self._dt = hexapod_model.control_period
+        self._n_substeps = hexapod_model.n_substeps
+        # Live views of MuJoCo's arrays (MuJoCo never moves them, mj_resetData included): the
+        # per-step code reads and writes through them instead of indexing anew at every use.
+        d = self.data
+        self._qpos, self._qvel, self._qacc = d.qpos, d.qvel, d.qacc
+        self._warning_number = d.warning.number
+        runs = [_run(a) for a in (self._qadr, self._dadr, self._act)]
+        #: (joint angles, joint velocities, motor controls) views, None unless the three address
+        #: sets are ascending runs (they are in every model build_model makes).
+        self._joint_views = (
+            None if None in runs
+            else (d.qpos[runs[0]], d.qvel[runs[1]], d.ctrl[runs[2]]))
+        self._bad_warnings = np.array([int(w) for w in _DIVERGENCE_WARNINGS])
+        self._no_warnings = bytes(self._warning_number[self._bad_warnings].nbytes)
+        self._finite_scale = (np.full(self.model.nq, 2.0**-20), np.full(self.model.nv, 2.0**-20))
+        self._speeds = np.zeros(self.model.nv)
         #: The contact dimension each contact geom has when it has friction (the model's).
         self._condim = self.model.geom_condim[hexapod_model.contact_geom_ids].copy()
         self._set_contact_dims()
@@ -200,7 +233,7 @@ class Simulation:
         :returns: False (and nothing changes) when ``q`` is not 18 finite numbers.
         """
         arr = np.asarray(q, dtype=float).reshape(-1)
-        if arr.shape != (names.NUM_JOINTS,) or not np.all(np.isfinite(arr)):
+        if arr.shape != (names.NUM_JOINTS,) or not np.isfinite(arr).all():
             return False
         self.limits.clip(arr, out=self._targets)
         return True
@@ -273,19 +306,33 @@ class Simulation:
     def control_step(self) -> None:
         """One control period: PID torque from the current state, then ``n_substeps`` physics
         steps holding it (clipped at each by the torque-speed line when ``torque_speed_limit``)."""
+        if self._joint_views is None:
+            self._control_step_indexed()
+            return
+        m, d = self.model, self.data
+        q, qdot, ctrl = self._joint_views
+        tau = self.pid.update(self._targets, q, qdot, self._dt)
+        self._tau[:] = tau
+        if not self.torque_speed_limit:
+            ctrl[:] = tau
+            mujoco.mj_step(m, d, nstep=self._n_substeps)
+            return
+        limit = self._limit
+        for _ in range(self._n_substeps):  # the drive's limit follows the speed
+            limit(tau, qdot, out=ctrl)
+            mujoco.mj_step(m, d)
+
+    def _control_step_indexed(self) -> None:
+        """:meth:`control_step` for joint addresses that are not ascending runs (no views)."""
         d = self.data
-        tau = self.pid.update(
-            self._targets, d.qpos[self._qadr], d.qvel[self._dadr], self.hm.control_period
-        )
+        tau = self.pid.update(self._targets, d.qpos[self._qadr], d.qvel[self._dadr], self._dt)
         self._tau[:] = tau
         if not self.torque_speed_limit:
             d.ctrl[self._act] = tau
-            mujoco.mj_step(self.model, d, nstep=self.hm.n_substeps)
+            mujoco.mj_step(self.model, d, nstep=self._n_substeps)
             return
-        for _ in range(self.hm.n_substeps):  # the drive's limit follows the speed
-            d.ctrl[self._act] = actuator.torque_speed_limit(
-                tau, d.qvel[self._dadr], self.hm.effort_limit, self._no_load
-            )
+        for _ in range(self._n_substeps):
+            d.ctrl[self._act] = self._limit(tau, d.qvel[self._dadr])
             mujoco.mj_step(self.model, d)
 
     def run(self, seconds: float) -> int:
@@ -303,15 +350,15 @@ class Simulation:
 
     def joint_positions(self) -> np.ndarray:
         """(18,) joint angles [rad]."""
-        return self.data.qpos[self._qadr].copy()
+        return self.data.qpos[self._qadr]  # indexing with an array copies
 
     def joint_velocities(self) -> np.ndarray:
         """(18,) joint velocities [rad/s]."""
-        return self.data.qvel[self._dadr].copy()
+        return self.data.qvel[self._dadr]  # indexing with an array copies
 
     def joint_efforts(self) -> np.ndarray:
         """(18,) joint torques the motors applied over the last control step [N m]."""
-        return self.data.qfrc_actuator[self._dadr].copy()
+        return self.data.qfrc_actuator[self._dadr]  # indexing with an array copies
 
     def commanded_efforts(self) -> np.ndarray:
         """(18,) the PID output of the last control step [N m] (before the torque-speed limit
@@ -324,9 +371,7 @@ class Simulation:
             b = self.hm.base_body_id
             return self.data.xpos[b].copy(), quat_wxyz_to_xyzw(self.data.xquat[b])
         qp = self.data.qpos
-        return qp[self._fq : self._fq + 3].copy(), quat_wxyz_to_xyzw(
-            qp[self._fq + 3 : self._fq + 7]
-        )
+        return qp[self._fq : self._fq + 3].copy(), qp[self._base_quat_xyzw]
 
     def base_rotation(self) -> np.ndarray:
         """(3, 3) rotation of ``base_link`` into the world frame (columns = body axes)."""
@@ -356,9 +401,8 @@ class Simulation:
         IMU frame (= ``base_link`` axes)."""
         s = self.data.sensordata
         hm = self.hm
-        quat = quat_wxyz_to_xyzw(s[hm.imu_quat_adr : hm.imu_quat_adr + 4])
         return (
-            quat,
+            s[self._imu_quat_xyzw],
             s[hm.imu_gyro_adr : hm.imu_gyro_adr + 3].copy(),
             s[hm.imu_accel_adr : hm.imu_accel_adr + 3].copy(),
         )
@@ -375,15 +419,19 @@ class Simulation:
         ncon = d.ncon
         if ncon == 0:
             return out
-        geoms = d.contact.geom[:ncon]
-        ground = self.hm.is_ground
-        other = np.where(ground[geoms[:, 0]], geoms[:, 1], geoms[:, 0])
-        touches_floor = ground[geoms[:, 0]] | ground[geoms[:, 1]]
-        legs = self.hm.geom_leg[other]
-        f6 = self._force6
-        for i in np.flatnonzero(touches_floor & (legs >= 0)):
-            mujoco.mj_contactForce(self.model, d, int(i), f6)
-            out[legs[i]] += f6[0]
+        # A Python loop over the few contacts: numpy's indexing costs more at this size.
+        ground, geom_leg = self._is_ground, self._geom_leg
+        model, f6, contact_force = self.model, self._force6, mujoco.mj_contactForce
+        for i, (first, second) in enumerate(d.contact.geom[:ncon].tolist()):
+            if ground[first]:
+                leg = geom_leg[second]
+            elif ground[second]:
+                leg = geom_leg[first]
+            else:
+                continue
+            if leg >= 0:
+                contact_force(model, d, i, f6)
+                out[leg] += f6[0]
         return out
 
     def total_floor_force(self) -> float:
@@ -406,6 +454,17 @@ class Simulation:
         warnings (BADQPOS/BADQVEL/BADQACC/BADCTRL), which MuJoCo raises when it has had to reset
         the state itself. Cleared by :meth:`reset`.
         """
+        # The cheap test first (the exact checks below say why when it fails): the dot product
+        # of x with 2^-20 (a power of two: no product or sum of up to 2^16 of them overflows,
+        # and NaN or inf in any x carries through) is finite exactly when every x is; the sum
+        # of the three, in Python floats (an overflow is inf, not a warning), only if all are;
+        # the speed is the exact one; the warning counts are all 0 when their bytes are.
+        qpos, qacc, scale = self._qpos, self._qacc, self._finite_scale
+        speed = float(np.maximum.reduce(np.abs(self._qvel, out=self._speeds)))
+        if (math.isfinite(float(qpos.dot(scale[0])) + float(qacc.dot(scale[1])) + speed)
+                and speed <= self.max_speed
+                and self._warning_number[self._bad_warnings].tobytes() == self._no_warnings):
+            return None
         d = self.data
         for what in ('qpos', 'qvel', 'qacc'):
             if not np.all(np.isfinite(getattr(d, what))):
