@@ -137,7 +137,8 @@ def test_polls_go_on_while_no_poll_finds_more_than_a_period_gone() -> None:
         f'starts polling twice a period, got polling={pacing.polling}, every '
         f'{pacing.poll_period_ns} ns')
     assert all(pacing.poll(t) for t in range(0, 3 * PERIOD, PERIOD // 2)), 'real time: polling'
-    assert pacing.poll(7 * PERIOD // 2), 'exactly one period since the last poll: still every due seen'
+    assert pacing.poll(7 * PERIOD // 2), (
+        'exactly one period since the last poll: still every due time seen')
     assert not pacing.poll(9 * PERIOD // 2 + 1) and not pacing.polling, (
         'more than a period between two polls: a due time could be skipped, follow the ticks')
 
