@@ -60,8 +60,11 @@ class JointLimits:
         """(n,) bool: which commands ``q`` [rad] (n,) are taken (finite and within ``slack``
         [rad] of the range); the others are to be dropped."""
         q = np.asarray(q, float)
+        finite = np.isfinite(q)
+        if finite.all():  # nothing to compare with NaN: no warning to silence (errstate is dear)
+            return (q >= self.lower - slack) & (q <= self.upper + slack)
         with np.errstate(invalid='ignore'):
-            return np.isfinite(q) & (q >= self.lower - slack) & (q <= self.upper + slack)
+            return finite & (q >= self.lower - slack) & (q <= self.upper + slack)
 
     def accepts_joint(self, i: int, value: float, slack: float = COMMAND_SLACK) -> bool:
         """Whether the command ``value`` [rad] for joint ``i`` is taken."""

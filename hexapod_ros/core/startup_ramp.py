@@ -111,7 +111,8 @@ class StartupRamp:
             self._ramp_start = t
             self._started = True
         elif self._ramp_from is None and self._last_command is not None:
-            biggest = float(np.max(np.abs(target - self._last_command)))
+            # the array method: np.max adds a Python wrapper (the same value)
+            biggest = float(np.abs(target - self._last_command).max())
             if biggest > self.jump_threshold:
                 self.jumps += 1
                 jump = biggest

@@ -79,6 +79,7 @@ class JointPublisherNode(Node):
         self._ramp = StartupRamp(**self._values)
         self._pubs = [
             self.create_publisher(Float64, t, COMMAND_STREAM) for t in names.COMMAND_TOPICS]
+        self._publish = [pub.publish for pub in self._pubs]  # bound once, 18 a tick
         self._sync_pub = self.create_publisher(Header, names.COMMAND_SYNC_TOPIC, COMMAND_STREAM)
         self._sync = wire.StampWriter('')  # std_msgs/Header, no frame
         self._targets = wire.JointStateReader()
@@ -111,8 +112,9 @@ class JointPublisherNode(Node):
 
     def _send(self, stamp) -> None:
         """The last commands on the 18 topics, then the companion stamped ``stamp``."""
-        for pub, angle in zip(self._pubs, self._command, strict=True):
-            pub.publish(wire.float64(angle))
+        for publish, data in zip(self._publish, wire.float64_messages(self._command),
+                                 strict=True):
+            publish(data)
         self._sync_pub.publish(self._sync.encode((stamp.sec, stamp.nanosec)))
         self.published += 1
 
@@ -135,11 +137,14 @@ class JointPublisherNode(Node):
         stamp = TimeMsg(sec=sec, nanosec=nanosec)
         self._time.set(stamp)
         target = reorder(joint_names, positions, names.JOINT_NAMES)
-        if target is None or not np.all(np.isfinite(target)):
+        if target is None:
             self._drop('that are incomplete or not finite', stamp)
             return
-        taken = self._limits.accepts(target)
-        if not np.all(taken):
+        taken = self._limits.accepts(target)  # finite and within the slack
+        if not taken.all():  # (the array's method: np.all's wrapper costs more)
+            if not np.isfinite(target).all():
+                self._drop('that are incomplete or not finite', stamp)
+                return
             i = int(np.flatnonzero(~taken)[0])
             self._drop(f'outside the joint ranges ({names.JOINT_NAMES[i]} = {target[i]:g}; '
                        f'allowed: {self._limits.allowed(i)})', stamp)

@@ -240,18 +240,20 @@ class SimNode(Node):
         for it)."""
         slack = float(self._values['command_slack'])
         limits = self.sim.limits
+        # bound once: 18 topics a call, at least one call a tick
+        take, accepts, command = self._commands.take, limits.accepts_joint, self._loop.command
         for i in range(names.NUM_JOINTS):
-            for data in self._commands.take(i):
+            for data in take(i):
                 try:
                     value = float64_data(data)
                 except ValueError as exc:
                     self._refuse(i, f'a command for {names.JOINT_NAMES[i]}: {exc}')
                     continue
-                if not limits.accepts_joint(i, value, slack):
+                if not accepts(i, value, slack):
                     self._refuse(i, f'command {value!r} for {names.JOINT_NAMES[i]} (allowed: '
                                     f'{limits.allowed(i, slack)})')
                     continue
-                self._loop.command(i, value)
+                command(i, value)
                 self.commands_received += 1
 
     def _refuse(self, i: int, what: str) -> None:

@@ -105,20 +105,37 @@ class _Layout:
 
 
 class _Writer:
-    """Fills a template: the stamp and runs of float64 at fixed offsets."""
+    """Fills a template: the stamp and runs of float64 at fixed offsets.
+
+    The message is joined from the template's constant pieces and the packed variable fields
+    (one ``bytes.join``: half the cost of copying the template into a ``bytearray``, writing
+    each field into it and copying it out again)."""
 
     def __init__(self, layout: _Layout, stamp: int | None, runs: Sequence[tuple[int, int]]):
         self._template = layout.template()
         self._stamp = None if stamp is None else _HEADER + stamp
         self._runs = [(_HEADER + at, count) for at, count in runs]
+        fields = sorted(([] if self._stamp is None else [(self._stamp, _STAMP.size)])
+                        + [(at, 8 * count) for at, count in self._runs])
+        # the template cut around the variable fields: [piece, field, piece, ..., piece]
+        self._pieces: list[bytes | None] = []
+        end = 0
+        for at, size in fields:
+            self._pieces += (self._template[end:at], None)
+            end = at + size
+        self._pieces.append(self._template[end:])
+        self._sizes = [8 * count for _, count in self._runs]
 
     def _fill(self, stamp: Stamp | None, *values) -> bytes:
-        buf = bytearray(self._template)
-        if self._stamp is not None:
-            _STAMP.pack_into(buf, self._stamp, *stamp)
-        for (at, count), v in zip(self._runs, values, strict=True):
-            buf[at:at + 8 * count] = np.asarray(v, '<f8').reshape(count).tobytes()
-        return bytes(buf)
+        chunks = [] if self._stamp is None else [_STAMP.pack(*stamp)]
+        for v, size in zip(values, self._sizes, strict=True):
+            raw = np.asarray(v, '<f8').tobytes()
+            if len(raw) != size:
+                raise ValueError(f'{len(raw) // 8} float64 for a field of {size // 8}')
+            chunks.append(raw)
+        pieces = self._pieces.copy()
+        pieces[1::2] = chunks
+        return b''.join(pieces)
 
 
 class JointStateWriter(_Writer):
@@ -159,15 +176,16 @@ class PoseArrayWriter(_Writer):
         at = lay.doubles(7 * count, poses.reshape(-1))
         super().__init__(lay, stamp, [])
         self._at, self._poses = _HEADER + at, poses
+        t = self._template
+        self._head, self._mid = t[:self._stamp], t[self._stamp + 8:self._at]
+        self._tail = t[self._at + poses.nbytes:]
 
     def encode(self, stamp: Stamp, positions) -> bytes:
         """The bytes of the message; ``positions`` (count, 3) [m]."""
-        buf = bytearray(self._template)
-        _STAMP.pack_into(buf, self._stamp, *stamp)
         poses = self._poses
         poses[:, :3] = positions
-        buf[self._at:self._at + poses.nbytes] = poses.tobytes()
-        return bytes(buf)
+        return b''.join((self._head, _STAMP.pack(*stamp), self._mid, poses.tobytes(),
+                         self._tail))
 
 
 class Float64ArrayWriter(_Writer):
@@ -238,9 +256,18 @@ class StampWriter(_Writer):
         return self._fill(stamp)
 
 
+_FLOAT64_MSG = struct.Struct('<4sd')  # the encapsulation header and the value: one pack
+
+
 def float64(value: float) -> bytes:
     """The bytes of a ``std_msgs/Float64``."""
-    return CDR_LE + _F64.pack(value)
+    return _FLOAT64_MSG.pack(CDR_LE, value)
+
+
+def float64_messages(values: Sequence[float]) -> list[bytes]:
+    """The bytes of one ``std_msgs/Float64`` per value (as :func:`float64`, in one loop)."""
+    pack = _FLOAT64_MSG.pack
+    return [pack(CDR_LE, v) for v in values]
 
 
 # ---------------------------------------------------------------------------------- readers
