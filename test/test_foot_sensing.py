@@ -98,3 +98,19 @@ def test_malformed_sensor_data_is_refused_and_nothing_changes(what, args, reason
         getattr(fs, what)(0.01, *args)
     after = fs.read(0.0, 2.0)
     assert np.array_equal(before[0], after[0]) and np.array_equal(before[1], after[1])
+
+
+def test_joint_angles_are_reordered_by_the_names_of_each_message() -> None:
+    """The name -> index mapping is cached per name tuple: a message with other names (or
+    names lacking a joint) must not reuse or spoil the mapping of the last good one."""
+    fs = FootSensing(KIN)
+    q = np.arange(18.0) / 100
+    rev = tuple(reversed(names.JOINT_NAMES))
+    for joint_names, positions in ((names.JOINT_NAMES, q), (rev, q[::-1]),
+                                   (list(names.JOINT_NAMES), q)):
+        fs.joints(0.0, joint_names, positions)
+        assert np.array_equal(fs._joints[1], q), f'expected the URDF order for {joint_names[0]}'
+    with pytest.raises(ValueError, match='joint states lack 1 joints'):
+        fs.joints(0.0, ('x', *names.JOINT_NAMES[1:]), q)
+    fs.joints(0.0, names.JOINT_NAMES, q + 1.0)
+    assert np.array_equal(fs._joints[1], q + 1.0), 'expected the last good mapping to stand'

@@ -21,6 +21,7 @@ Pure numpy; no ROS (the node passes message fields in).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -51,14 +52,18 @@ class FootSensing:
         self._forces: tuple[float, np.ndarray] | None = None
         self._joints: tuple[float, np.ndarray] | None = None
         self._attitude: tuple[float, np.ndarray] | None = None
+        # The names of the last joint states and where the URDF's joints are among them: a
+        # sender sends the same names every time, so the reordering is worked out once.
+        self._joint_key: tuple[str, ...] | None = None
+        self._joint_index: np.ndarray | None = None
 
     def forces(self, t: float, forces: ArrayLike) -> None:
         """Foot normal forces ``(6,)`` [N] received at ``t`` [s].
 
         :raises ValueError: unless six finite numbers (nothing is stored then).
         """
-        f = np.asarray(forces, dtype=float) if _numbers(forces) else None
-        if f is None or f.shape != (names.NUM_LEGS,) or not np.all(np.isfinite(f)):
+        f = _floats(forces)
+        if f is None or f.shape != (names.NUM_LEGS,) or not np.isfinite(f).all():
             raise ValueError(f'foot forces must be {names.NUM_LEGS} finite numbers [N], got '
                              f'{len(forces) if hasattr(forces, "__len__") else forces!r} values')
         self._forces = (float(t), f.copy())
@@ -70,16 +75,21 @@ class FootSensing:
         :raises ValueError: a joint of the URDF is missing, the lengths differ, or an angle is
             not finite (nothing is stored then).
         """
-        pos = np.asarray(positions, dtype=float) if _numbers(positions) else None
+        pos = _floats(positions)
         if pos is None or pos.ndim != 1 or len(joint_names) != pos.size:
             raise ValueError(f'joint states need one position per name, got {len(joint_names)} '
                              f'names')
-        index = {n: i for i, n in enumerate(joint_names)}
-        missing = [n for n in names.JOINT_NAMES if n not in index]
-        if missing:
-            raise ValueError(f'joint states lack {len(missing)} joints, e.g. {missing[0]!r}')
-        q = pos[[index[n] for n in names.JOINT_NAMES]]
-        if not np.all(np.isfinite(q)):
+        key = joint_names if type(joint_names) is tuple else tuple(joint_names)
+        if key is not self._joint_key and key != self._joint_key:
+            index = {n: i for i, n in enumerate(key)}
+            missing = [n for n in names.JOINT_NAMES if n not in index]
+            if missing:
+                raise ValueError(f'joint states lack {len(missing)} joints, e.g. {missing[0]!r}')
+            # Cached only now: names that lack a joint leave the last good mapping in place.
+            self._joint_key = key
+            self._joint_index = np.array([index[n] for n in names.JOINT_NAMES], dtype=np.intp)
+        q = pos[self._joint_index]
+        if not np.isfinite(q).all():
             raise ValueError('joint states hold a non-finite angle')
         self._joints = (float(t), q)
 
@@ -88,10 +98,11 @@ class FootSensing:
 
         :raises ValueError: unless four finite numbers of non-zero length.
         """
-        q = np.asarray(quat, dtype=float) if _numbers(quat) else None
-        if q is None or q.shape != (4,) or not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-9:
+        q = _floats(quat)
+        norm = _norm(q) if q is not None and q.shape == (4,) else 0.0
+        if q is None or q.shape != (4,) or not np.isfinite(q).all() or norm < 1e-9:
             raise ValueError(f'orientation must be four finite numbers, not all 0, got {quat!r}')
-        self._attitude = (float(t), q / np.linalg.norm(q))
+        self._attitude = (float(t), q / norm)
 
     @property
     def quat(self) -> np.ndarray | None:
@@ -111,14 +122,31 @@ class FootSensing:
         bool (forces above ``threshold`` [N]) or ``None`` when the forces are missing or stale;
         soles ``(6, 3)`` [m] or ``None`` when there are no contacts, or the joint angles or the
         attitude are missing or stale."""
-        fresh = self.fresh(t)
-        if not fresh['forces']:
+        forces, joints, attitude = self._forces, self._joints, self._attitude
+        max_age = self.max_age
+        # = fresh(t), without building its dict
+        if forces is None or not t - forces[0] <= max_age:
             return None, None
-        contacts = contacts_from_forces(self._forces[1], threshold)
-        if not (fresh['joints'] and fresh['attitude']):
+        contacts = contacts_from_forces(forces[1], threshold)
+        if (joints is None or not t - joints[0] <= max_age
+                or attitude is None or not t - attitude[0] <= max_age):
             return contacts, None
-        feet = self._kin.fk(self._joints[1].reshape(names.NUM_LEGS, 3))
-        return contacts, sole_positions(feet, self._attitude[1])
+        feet = self._kin.fk(joints[1].reshape(names.NUM_LEGS, 3))
+        return contacts, sole_positions(feet, attitude[1])
+
+
+def _norm(v: np.ndarray) -> float:
+    """``np.linalg.norm`` of a 1-D float vector, bit for bit (its own steps: the dot of the
+    raveled vector with itself, then the square root), without its overhead."""
+    x = v.ravel(order='K')
+    return math.sqrt(x.dot(x))
+
+
+def _floats(value: object) -> np.ndarray | None:
+    """``value`` as a float array, or None unless it holds numbers (see :func:`_numbers`)."""
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        return value  # the common case (a message's numbers), without converting twice
+    return np.asarray(value, dtype=float) if _numbers(value) else None
 
 
 def _numbers(value: object) -> bool:

@@ -221,16 +221,29 @@ class Kinematics:
     # ----------------------------------------------------------------- forward kinematics
     def leg_fk(self, angles: ArrayLike) -> np.ndarray:
         """Feet (soles) in each leg's mount frame (..., 6, 3) [m] from angles (..., 6, 3) [rad]."""
-        q = _check_feet(angles, 'angles')
+        return self._leg_fk(_check_feet(angles, 'angles'))
+
+    def _leg_fk(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`leg_fk` of angles already checked (a float array of shape (..., 6, 3))."""
         q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2]
-        r = self._c + self._f * np.cos(q2) + self._t * np.sin(q2 + q3)
-        z = self._f * np.sin(q2) - self._t * np.cos(q2 + q3)
-        return np.stack([r * np.cos(q1), r * np.sin(q1), z], axis=-1)
+        q23 = q2 + q3
+        r = self._c + self._f * np.cos(q2) + self._t * np.sin(q23)
+        out = np.empty(q.shape)  # = np.stack([r cos q1, r sin q1, z], -1), cheaper
+        np.multiply(self._f, np.sin(q2), out=out[..., 2])
+        out[..., 2] -= self._t * np.cos(q23)
+        np.multiply(r, np.cos(q1), out=out[..., 0])
+        np.multiply(r, np.sin(q1), out=out[..., 1])
+        return out
 
     def mount_to_base(self, feet_mount: ArrayLike) -> np.ndarray:
         """Points (..., 6, 3) in each leg's mount frame -> ``base_link`` [m]."""
-        p = _check_feet(feet_mount, 'feet_mount')
-        return np.einsum('kij,...kj->...ki', self._mount_rot, p) + self._mount_xyz
+        return self._mount_to_base(_check_feet(feet_mount, 'feet_mount'))
+
+    def _mount_to_base(self, p: np.ndarray) -> np.ndarray:
+        """:meth:`mount_to_base` of points already checked."""
+        out = np.einsum('kij,...kj->...ki', self._mount_rot, p)
+        out += self._mount_xyz  # in place: the same sum, one array fewer
+        return out
 
     def base_to_mount(self, feet_base: ArrayLike) -> np.ndarray:
         """Points (..., 6, 3) in ``base_link`` -> each leg's mount frame [m]."""
@@ -239,7 +252,8 @@ class Kinematics:
 
     def fk(self, angles: ArrayLike) -> np.ndarray:
         """Feet (sole = foot frame origin) in ``base_link`` [m], (..., 6, 3), from angles [rad]."""
-        return self.mount_to_base(self.leg_fk(angles))
+        # Checked once: leg_fk's output needs no second check.
+        return self._mount_to_base(self._leg_fk(_check_feet(angles, 'angles')))
 
     # ----------------------------------------------------------------- inverse kinematics
     def leg_ik(self, feet_mount: ArrayLike) -> IKResult:

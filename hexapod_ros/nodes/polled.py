@@ -70,8 +70,8 @@ class PolledReaders:
         """Every sample of ``key``'s topic still kept that came since the last call, oldest
         first (messages, or serialized bytes for a ``raw`` reader)."""
         sub, msg_type, raw = self._readers[key]
-        out = []
-        while (taken := sub.handle.take_message(msg_type, raw)) is not None:
+        take, out = sub.handle.take_message, []
+        while (taken := take(msg_type, raw)) is not None:
             out.append(taken[0])
         return out
 

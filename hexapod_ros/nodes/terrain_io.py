@@ -127,6 +127,9 @@ class GaitSensors:
             'joints': lambda data: joints.read(data)[1:],
             'attitude': lambda data: (wire.read_imu_orientation(data)[1],),
         }
+        # (stream, parse, FootSensing method), looked up once rather than per message.
+        self._streams = [(what, parse, getattr(self.sensing, what))
+                         for what, parse in self._parse.items()]
         self._readers = PolledReaders(node, names.GAIT_SENSOR_READERS)
         for what, kind, topic in (
                 ('forces', Float64MultiArray, names.FOOT_CONTACTS_TOPIC),
@@ -139,10 +142,11 @@ class GaitSensors:
         with the node's time now: the newest good one of each stream stands, and every
         malformed one is counted and dropped."""
         t = self._node.get_clock().now().nanoseconds * 1e-9
-        for what, parse in self._parse.items():
-            for data in self._readers.take(what):
+        take = self._readers.take
+        for what, parse, store in self._streams:
+            for data in take(what):
                 try:
-                    getattr(self.sensing, what)(t, *parse(data))
+                    store(t, *parse(data))
                 except ValueError as exc:
                     self._drop(f'a sensor message: {exc}')
 

@@ -93,6 +93,8 @@ serve body-height and levelling work.  Pure numpy; vectorised over the six legs.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -108,6 +110,8 @@ def contacts_from_forces(forces: ArrayLike, threshold: float) -> np.ndarray:
     :param forces: ``(6,)`` foot normal forces [N], leg k at index k.
     :raises ValueError: unless ``forces`` is six finite numbers.
     """
+    if _is_array(forces, np.float64, (names.NUM_LEGS,)) and np.isfinite(forces).all():
+        return forces > threshold  # the common case, without the generic checks' overhead
     f = np.asarray(forces, dtype=float) if _numeric(forces) else None
     if f is None or f.shape != (names.NUM_LEGS,) or not np.isfinite(f).all():
         raise ValueError(
@@ -127,25 +131,33 @@ def sole_positions(feet_base: ArrayLike, body_quat: ArrayLike) -> np.ndarray:
     :raises ValueError: unless ``feet_base`` is ``(6, 3)`` finite and ``body_quat`` four finite
         numbers of non-zero length.
     """
-    f = np.asarray(feet_base, dtype=float) if _numeric(feet_base) else None
-    q = np.asarray(body_quat, dtype=float) if _numeric(body_quat) else None
+    # An ndarray of the right dtype is its own np.asarray: the generic checks are skipped.
+    f = feet_base if _is_array(feet_base, np.float64, (names.NUM_LEGS, 3)) else (
+        np.asarray(feet_base, dtype=float) if _numeric(feet_base) else None)
+    q = body_quat if _is_array(body_quat, np.float64, (4,)) else (
+        np.asarray(body_quat, dtype=float) if _numeric(body_quat) else None)
     if f is None or f.shape != (names.NUM_LEGS, 3) or not np.isfinite(f).all():
         raise ValueError(f'feet_base must be a finite ({names.NUM_LEGS}, 3) array [m], got '
                          f'{_describe(feet_base)}')
     ok = q is not None and q.shape == (4,) and bool(np.isfinite(q).all())
-    norm = np.linalg.norm(q) if ok else 0.0
+    if ok:  # = np.linalg.norm(q), bit for bit (its own steps), without its overhead
+        v = q.ravel(order='K')
+        norm = math.sqrt(v.dot(v))
+    else:
+        norm = 0.0
     if not (ok and norm >= 1e-9):
         raise ValueError(f'body_quat must be four finite numbers (x, y, z, w), not all 0, got '
                          f'{_describe(body_quat)}')
     x, y, z, w = (q / norm).tolist()  # Python floats: the same arithmetic, less overhead
-    r = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])  # body -> world
-    heading = np.arctan2(r[1, 0], r[0, 0])
+    r00, r10 = 1 - 2 * (y * y + z * z), 2 * (x * y + z * w)
+    r = np.array([  # body -> world; built flat and reshaped: cheaper than nested lists
+        r00, 2 * (x * y - z * w), 2 * (x * z + y * w),
+        r10, 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+        2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
+    ]).reshape(3, 3)
+    heading = np.arctan2(r10, r00)  # = np.arctan2(r[1, 0], r[0, 0]), the same float64s
     c, s = np.cos(heading), np.sin(heading)
-    level = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) @ r  # body -> level
+    level = np.array([c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0]).reshape(3, 3) @ r  # body -> level
     return f @ level.T
 
 
