@@ -264,11 +264,16 @@ def test_stamps_are_sim_time(bag):
     # default command_delay 1 the joint states of the steps after it are already out). Those
     # that came before the recorder had any /clock get the newest stamp it had, or the first
     # one (held until then): measured on a loaded machine, the first second of commands was
-    # logged before the bag's first /clock.
+    # logged before the bag's first /clock. DDS matches the recorder's readers one by one, so
+    # its /clock reader may match after its command readers: commands that came before the
+    # first /clock it received are logged at the newest state stamp, up to a tick after that
+    # /clock's stamp (measured once under the parallel test load: 43 of 1024, all within it).
+    # So the check starts two ticks after the bag's first /clock.
     cmd = np.array([t for t, _ in msgs['/hexapod/joint0_1_position_controller/command']])
     assert np.all(np.diff(cmd) >= 0), 'command stamps must not go back in time'
     ticks = set(clock)
-    cmd = cmd[cmd >= min(clock)]
+    tick = int(np.median(np.diff(clock)))  # [ns] between two /clock ticks
+    cmd = cmd[cmd >= min(clock) + 2 * tick]
     off = [int(t) for t in cmd if t not in ticks]
     assert cmd.size > 100 and not off, (
         f'{len(off)} of {cmd.size} commands from the first /clock on logged off a /clock tick '
