@@ -196,7 +196,8 @@ class LoadCompensation:
         # both at once (a, cc: (2,) their x and z in the tibia frame)
         a, cc = self._tibia_a, self._tibia_c
         cos2, sin2 = cos2[..., None], sin2[..., None]
-        cos23, sin23 = np.cos(q2 + q3)[..., None], np.sin(q2 + q3)[..., None]
+        q23 = q2 + q3
+        cos23, sin23 = np.cos(q23)[..., None], np.sin(q23)[..., None]
         r[..., 2:] = c + f * cos2 + a * cos23 - cc * sin23
         z[..., 2:] = f * sin2 + a * sin23 + cc * cos23
         d23_r = -a * sin23 - cc * cos23

@@ -85,5 +85,9 @@ class PoseBlend:
         else:
             dt = stamp_step(self._last_t, t)
         self._last_t = t
-        self._pose = blend_pose(self._pose, self.target, dt, rate_linear, rate_angular)
+        if self._pose.tobytes() == self.target.tobytes():
+            # Settled: blend_pose would return the target (no offset, no time needed).
+            self._pose = self.target.copy()
+        else:
+            self._pose = blend_pose(self._pose, self.target, dt, rate_linear, rate_angular)
         return self._pose.copy()

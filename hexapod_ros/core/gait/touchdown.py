@@ -184,8 +184,10 @@ def ground_plane(feet_xy: ArrayLike, ground: ArrayLike) -> tuple[float, float, f
 
     Six points that never lie on one line (the feet span the body): always defined.
     """
-    p = np.asarray(feet_xy, dtype=float)[:, :2]
-    a = np.column_stack([np.ones(len(p)), p])
+    p = np.asarray(feet_xy, dtype=float)
+    a = np.empty((len(p), 3))  # [1, x, y] per foot: column_stack's matrix, without its calls
+    a[:, 0] = 1.0
+    a[:, 1:] = p[:, :2]
     coef = np.linalg.lstsq(a, np.asarray(ground, dtype=float), rcond=None)[0]
     return float(coef[0]), float(coef[1]), float(coef[2])
 
