@@ -148,7 +148,8 @@ class SwingProfile:
         x = tau * self.s
         i = np.minimum(x.astype(int), self.s - 1)  # x >= 0: truncation is the floor
         r = x - i  # local parameter in [0, 1]
-        r2, r3 = r * r, r * r * r
+        r2 = r * r
+        r3 = r2 * r  # = r * r * r, evaluated left to right
         h00 = 2.0 * r3 - 3.0 * r2 + 1.0
         h10 = r3 - 2.0 * r2 + r
         h01 = -2.0 * r3 + 3.0 * r2

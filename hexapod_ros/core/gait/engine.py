@@ -72,6 +72,7 @@ from hexapod_ros.core.gait.stepper import LegStepper
 from hexapod_ros.core.gait.switching import limiting_duty, switch_phase
 from hexapod_ros.core.gait.touchdown import check_contacts, check_soles, contacts_from_forces
 from hexapod_ros.core.gait.twist_limits import (
+    foot_velocity,
     governor,
     max_twist,
     ramp,
@@ -153,6 +154,9 @@ class GaitEngine:
         self._twist = np.zeros(3)
         # (what _clamp(_cmd) was computed from, by identity, and its result)
         self._clamped: tuple[tuple[object, ...], np.ndarray] | None = None
+        # (the clamped command and neutral points, by identity, and the governor's foot
+        # velocities of them)
+        self._velocity: tuple[tuple[object, ...], tuple[np.ndarray, ...]] | None = None
         self._standing = self._at_rest()
 
     # ------------------------------------------------------------------ read-only state
@@ -421,7 +425,8 @@ class GaitEngine:
 
     def _substep(self, h: float) -> None:
         """One sub-step of ``h`` seconds: twist, state machine, legs, phase."""
-        self._update_twist(h)
+        pattern, phase = self._pattern, self._phase
+        lp = self._update_twist(h)
         walk = bool(np.count_nonzero(self._cmd) or np.count_nonzero(self._twist))
         if self._standing:
             if self._pending is not None:
@@ -437,6 +442,8 @@ class GaitEngine:
         ):
             self._switch_walking()
 
+        if lp is not None and (self._pattern is not pattern or self._phase is not phase):
+            lp = None  # switched or restarted since: the stepper makes its own
         # The gait clock stops while a foot reaches down for missing ground.
         dphase = 0.0 if self._holding() else h / self._params.cycle_time
         self._legs.advance(
@@ -449,6 +456,7 @@ class GaitEngine:
             self._params,
             self._profile,
             self._neutral,
+            lp,
         )
         self._phase = (self._phase + dphase) % 1.0
         self._standing = self._at_rest()
@@ -513,16 +521,38 @@ class GaitEngine:
             self._clamped = (key, self._clamp(self._cmd))
         return self._clamped[1]
 
-    def _update_twist(self, h: float) -> None:
+    def _foot_velocity(self, target: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``(sx, sy, speed)`` of :func:`~hexapod_ros.core.gait.twist_limits.foot_velocity` for
+        the clamped command ``target`` (made again only when it or the neutral points are new
+        objects: neither is modified in place)."""
+        key = (target, self._neutral)
+        last = self._velocity
+        if last is None or last[0][0] is not target or last[0][1] is not self._neutral:
+            sx, sy = foot_velocity(target, self._neutral)
+            last = self._velocity = (key, (sx, sy, np.hypot(sx, sy)))
+        return last[1]
+
+    def _update_twist(self, h: float) -> np.ndarray | None:
+        """Move the twist one sub-step of ``h`` seconds towards the clamped, governed command;
+        returns the legs' local phases if it needed them (``None`` otherwise)."""
         target = self._clamped_command()
+        lp = None
         if not self._standing and np.count_nonzero(target):  # (a zero target passes as is)
             pat, p = self._pattern, self._params
-            wait = time_to_lift(pat.local_phase(self._phase), pat.swing_fraction, p.cycle_time)
+            lp = pat.local_phase(self._phase)
+            wait = time_to_lift(lp, pat.swing_fraction, p.cycle_time)
             legs = self._legs
             target = target * governor(
-                target, legs.feet, self._neutral, legs.in_swing, wait, p.step_length
+                target,
+                legs.feet,
+                self._neutral,
+                legs.in_swing,
+                wait,
+                p.step_length,
+                self._foot_velocity(target),
             )
         self._twist = ramp(self._twist, target, self.max_accel * h, self.max_ang_accel * h)
+        return lp
 
     # ------------------------------------------------------------------ switches
     def _switch_standing(self) -> None:

@@ -130,6 +130,10 @@ class LegStepper:
         self._step_overs = np.zeros(n, dtype=int)  # restarts of the current swing
         self._blend = np.zeros((n, 3))  # offset of moved targets, shrinking to 0 [m]
         self._measuring = False  # the last sensing had measured sole heights
+        # (twist bytes, ground bytes) the touchdown points ``_touch_points`` were made for; None
+        # after a lift-off (which latches new neutral points and half-stance times)
+        self._touch_key: tuple[bytes, bytes] | None = None
+        self._touch_points = np.zeros((n, 3))
 
     # ------------------------------------------------------------------ state
     @property
@@ -220,7 +224,7 @@ class LegStepper:
         measured = None  # (6, 3) the real soles in O
         self._measuring = soles is not None
         if soles is not None:  # where the feet really are, in O
-            stance = ~self.in_air & ~self._hanging & contacts
+            stance = contacts & ~(self._in_swing | self._reaching | self._hanging)
             refit = self._placement.fit(soles, self._feet, planned, stance)
             if self._placement.valid:  # no foot in stance and down: the last fit holds
                 measured = self._placement.apply(soles)
@@ -254,6 +258,11 @@ class LegStepper:
                 self._ground[off] = at[off] - self._swing_neutral[off, 2]
                 self._settling |= found
             self._reaching &= ~found
+        if not np.count_nonzero(self._unconfirmed):  # no landing waits (most ticks): what the
+            # steps below give then, without their arrays
+            if measured is not None:
+                self._lag_time[:] = 0.0
+            return
         waiting = self._unconfirmed & ~contacts
         if measured is not None:  # a sole still above the plan lags its target: wait for it
             self._lag_time = np.where(waiting, self._lag_time + dt, 0.0)
@@ -334,6 +343,7 @@ class LegStepper:
         params: GaitParams,
         profile: SwingProfile,
         neutral: np.ndarray,
+        local_phase: np.ndarray | None = None,
     ) -> None:
         """Move the six feet over one sub-step of ``h`` seconds from ``phase``.
 
@@ -348,10 +358,11 @@ class LegStepper:
             is latched by legs that lift now, the reach settings move reaching feet.
         :param profile, neutral: latched by legs that lift now: swing profile, ``(6, 3)``
             neutral points [m].
+        :param local_phase: ``pattern.local_phase(phase)`` if the caller has it (not modified).
         """
         cycle_time = params.cycle_time
         sw = pattern.swing_fraction
-        lp_old = pattern.local_phase(phase)
+        lp_old = pattern.local_phase(phase) if local_phase is None else local_phase
         lp_adv = lp_old + dphase  # unwrapped
         swinging = self._in_swing
         stance0 = ~swinging
@@ -387,6 +398,7 @@ class LegStepper:
             self._swing_t_half[lift] = pattern.duty * cycle_time / 2.0
             self._swing_neutral[lift] = neutral[lift]
             self._profiles[profile.s] = profile
+            self._touch_key = None  # new neutral points and half-stance times latched
             self._felt &= ~lift
             self._airborne &= ~lift
             self._hanging &= ~lift
@@ -394,13 +406,13 @@ class LegStepper:
             self._step_overs[lift] = 0
             if self._measuring:  # aim along the slope the feet have found
                 self._ground[lift] += self._slope_rise(lift, twist)
-        if self._sensing:  # a landing by plan that felt no contact waits for one
+        any_touchdown = bool(np.count_nonzero(touchdown))
+        if self._sensing and any_touchdown:  # a landing by plan that felt no contact waits
             self._unconfirmed |= touchdown & ~self._felt
         self._in_swing = (swinging & ~touchdown) | lift
-        if np.count_nonzero(touchdown) or np.count_nonzero(self._in_swing):
-            touch = planted_before(self._swing_neutral, twist, self._swing_t_half)
-            touch[:, 2] += self._ground
-            if np.count_nonzero(touchdown):
+        if any_touchdown or np.count_nonzero(self._in_swing):
+            touch = self._touchdown_points(twist)
+            if any_touchdown:
                 self._feet[touchdown] = touch[touchdown]
             self._feet = planted_after(self._feet, twist, np.minimum(t_stance, h))
             if any_lift:
@@ -425,17 +437,32 @@ class LegStepper:
             keep = np.maximum(size - BLEND_SPEED * h, 0.0)
             self._blend *= np.divide(keep, size, out=np.zeros_like(size), where=size > 0)
 
+    def _touchdown_points(self, twist: np.ndarray) -> np.ndarray:
+        """``(6, 3)`` each leg's touchdown point [m, O]: its latched neutral point carried back
+        by ``twist`` over its latched half-stance time, on the leg's ground estimate (made again
+        only when the twist, the estimates or the latched values have changed; do not modify).
+        """
+        key = (twist.tobytes(), self._ground.tobytes())
+        if key != self._touch_key:
+            touch = planted_before(self._swing_neutral, twist, self._swing_t_half)
+            touch[:, 2] += self._ground
+            self._touch_points, self._touch_key = touch, key
+        return self._touch_points
+
     def _swing(self, legs: np.ndarray, touch: np.ndarray) -> None:
         """Put the swinging ``legs`` on their cycloid from lift-off to ``touch`` at their tau."""
-        used = self._swing_s[legs]
-        single = not np.count_nonzero(used != used[0])
-        groups = [int(used[0])] if single else np.unique(used).tolist()
+        if len(self._profiles) == 1:  # every swing in the air uses the one profile kept
+            single, groups = True, list(self._profiles)
+        else:
+            used = self._swing_s[legs]
+            single = not np.count_nonzero(used != used[0])
+            groups = [int(used[0])] if single else np.unique(used).tolist()
         for s in groups:  # one group per smooth factor in the air (normally one)
             m = legs if single else legs & (self._swing_s == s)
             # Evaluated for all six legs, kept for ``m`` (elementwise: the same values, fewer
             # index operations).
             at = swing_point(self._lift, touch, self._tau, self._swing_height, self._profiles[s])
-            self._feet[m] = at[m]
+            np.copyto(self._feet, at, where=m[:, None])
         if len(self._profiles) > len(groups):  # forget profiles no swing uses any more
             self._profiles = {s: self._profiles[s] for s in groups}
 

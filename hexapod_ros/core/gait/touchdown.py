@@ -221,8 +221,11 @@ class Placement:
         if n >= 2:
             m_xy, t_xy = m[:, :2], t[:, :2]
             mc, tc = m_xy - m_xy.sum(0) / n, t_xy - t_xy.sum(0) / n
-            self.theta = float(np.arctan2((mc[:, 0] * tc[:, 1] - mc[:, 1] * tc[:, 0]).sum(),
-                                          (mc[:, 0] * tc[:, 0] + mc[:, 1] * tc[:, 1]).sum()))
+            # Per leg mc x tc (cross) and mc . tc (dot), from two products of the pairs:
+            # (mx ty, my tx) and (mx tx, my ty); the same products, differences and sums.
+            cross, dot = mc * tc[:, ::-1], mc * tc
+            self.theta = float(np.arctan2((cross[:, 0] - cross[:, 1]).sum(),
+                                          (dot[:, 0] + dot[:, 1]).sum()))
         xy = (t[:, :2] - self._turn(m[:, :2])).sum(0) / n
         self.shift = np.array([xy[0], xy[1], _median(ground[reference] - m[:, 2])])
         self.valid = True

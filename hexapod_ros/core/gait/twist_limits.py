@@ -122,6 +122,7 @@ def governor(
     in_swing: np.ndarray,
     wait: np.ndarray,
     step_length: float,
+    velocity: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> float:
     """Factor in ``[0, 1]`` for the target twist so that no stance foot trails more than
     ``(1/2 + GOVERNOR_MARGIN) step_length`` behind its neutral point before its scheduled
@@ -132,11 +133,15 @@ def governor(
     :param in_swing: ``(6,)`` bool, legs in the air (not limited).
     :param wait: ``(6,)`` time until each leg's next lift-off [s].
     :param step_length: [m].
+    :param velocity: ``(sx, sy, speed)``, :func:`foot_velocity` of ``target`` and ``neutral``
+        and its ``np.hypot``, if the caller has them (they change only with the target).
     """
     if not np.count_nonzero(target):
         return 1.0
-    sx, sy = foot_velocity(target, neutral)
-    speed = np.hypot(sx, sy)
+    if velocity is None:
+        sx, sy = foot_velocity(target, neutral)
+        velocity = (sx, sy, np.hypot(sx, sy))
+    sx, sy, speed = velocity
     moving = (speed > _MOVING_SPEED) & ~in_swing
     if not np.count_nonzero(moving):
         return 1.0
