@@ -174,18 +174,14 @@ class PoseArrayWriter(_Writer):
         poses = np.zeros((count, 7))
         poses[:, 6] = 1.0
         at = lay.doubles(7 * count, poses.reshape(-1))
-        super().__init__(lay, stamp, [])
-        self._at, self._poses = _HEADER + at, poses
-        t = self._template
-        self._head, self._mid = t[:self._stamp], t[self._stamp + 8:self._at]
-        self._tail = t[self._at + poses.nbytes:]
+        super().__init__(lay, stamp, [(at, 7 * count)])
+        self._poses = poses
 
     def encode(self, stamp: Stamp, positions) -> bytes:
         """The bytes of the message; ``positions`` (count, 3) [m]."""
         poses = self._poses
         poses[:, :3] = positions
-        return b''.join((self._head, _STAMP.pack(*stamp), self._mid, poses.tobytes(),
-                         self._tail))
+        return self._fill(stamp, poses)
 
 
 class Float64ArrayWriter(_Writer):
@@ -398,34 +394,8 @@ def _float64_array(r: _Reader) -> np.ndarray:
     return r.double_seq()
 
 
-def _float64_array_fast(data: bytes) -> np.ndarray | None:
-    """:func:`_float64_array` of plain CDR bytes with a one-dimension layout (what the writers
-    send) without a :class:`_Reader`; ``None`` for anything else or bytes that do not parse
-    (the generic path then reads them, or says why not)."""
-    if type(data) is not bytes:
-        return None
-    n = len(data)
-    if n < 12 or data[0] != 0 or data[1] != 1 or _U32.unpack_from(data, 4)[0] != 1:
-        return None
-    size = _U32.unpack_from(data, 8)[0]  # dim[0].label
-    at = 12 + size
-    at += (4 - at) % 4  # align the uint32s (offsets count from the end of the header)
-    if size == 0 or at + 16 > n:  # size, stride, data_offset and the data's count
-        return None
-    count = _U32.unpack_from(data, at + 12)[0]
-    at += 16
-    if count:
-        at += (4 - at) % 8
-    if at + 8 * count > n:
-        return None
-    return np.frombuffer(data, '<f8', count, at)
-
-
 def read_float64_array(data: bytes) -> np.ndarray:
     """The data of a serialized ``std_msgs/Float64MultiArray`` (the layout is not read)."""
-    values = _float64_array_fast(data)
-    if values is not None:
-        return values
     return _parse(data, _float64_array, Float64MultiArray, lambda m: np.array(m.data, float))
 
 
@@ -442,14 +412,6 @@ def _imu_orientation_msg(m: Imu) -> tuple[Stamp, np.ndarray]:
 
 def read_imu_orientation(data: bytes) -> tuple[Stamp, np.ndarray]:
     """The stamp and the orientation (x, y, z, w) of a serialized ``sensor_msgs/Imu``."""
-    # = _imu_orientation on plain CDR bytes that parse, without a _Reader; the generic path
-    # for anything else (it reads them or says why not).
-    if type(data) is bytes and (n := len(data)) >= 16 and data[0] == 0 and data[1] == 1:
-        size = _U32.unpack_from(data, 12)[0]  # header.frame_id
-        at = 16 + size
-        at += (4 - at) % 8  # align the doubles (offsets count from the end of the header)
-        if size != 0 and at + 32 <= n:
-            return _STAMP.unpack_from(data, 4), np.frombuffer(data, '<f8', 4, at)
     return _parse(data, _imu_orientation, Imu, _imu_orientation_msg)
 
 
@@ -480,36 +442,7 @@ class JointStateReader:
             self._names = names_
         return stamp, self._names, r.double_seq()
 
-    def _read_fast(self, data: bytes) -> tuple[Stamp, tuple[str, ...], np.ndarray] | None:
-        """:meth:`_read` of plain CDR bytes with the last message's names, without a
-        :class:`_Reader`; ``None`` for anything else or bytes that do not parse (the generic
-        path then reads them, or says why not)."""
-        block = self._block
-        if block is None or type(data) is not bytes:
-            return None
-        n = len(data)
-        if n < 16 or data[0] != 0 or data[1] != 1:
-            return None
-        size = _U32.unpack_from(data, 12)[0]  # header.frame_id
-        start = 16 + size
-        if size == 0 or start > n or block[0] != start or data[start:block[2]] != block[1]:
-            return None
-        at = block[2]
-        at += (4 - at) % 4  # align the count (offsets count from the end of the header)
-        if at + 4 > n:
-            return None
-        count = _U32.unpack_from(data, at)[0]  # position
-        at += 4
-        if count:
-            at += (4 - at) % 8
-        if at + 8 * count > n:
-            return None
-        return _STAMP.unpack_from(data, 4), self._names, np.frombuffer(data, '<f8', count, at)
-
     def read(self, data: bytes) -> tuple[Stamp, tuple[str, ...], np.ndarray]:
         """``(stamp, names, positions)``; the positions' length may differ from the names'
         (the caller decides what that means)."""
-        fast = self._read_fast(data)
-        if fast is not None:
-            return fast
         return _parse(data, self._read, JointState, _joint_state_msg)
