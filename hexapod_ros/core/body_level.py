@@ -57,6 +57,7 @@ from numpy.typing import ArrayLike
 
 from hexapod_ros import names
 from hexapod_ros.core.gait.touchdown import ground_plane
+from hexapod_ros.core.geometry import vector_norm
 from hexapod_ros.core.kinematics import DEFAULT_STANCE_RADIUS, Kinematics
 
 __all__ = [
@@ -126,13 +127,10 @@ REACH_RESOLUTION = math.radians(0.05)
 
 
 def _clip(x: float, low: float, high: float) -> float:
-    """``np.clip`` of one float, without its call overhead: the same result, signed zeros and
-    NaN included (numpy's scalar clip: ``max`` then ``min``, a tie keeps ``x``)."""
-    m = x if (x >= low or x != x) else low
-    if low != low:
-        m = low
-    out = m if (m <= high or m != m) else high
-    return high if high != high else out
+    """``np.clip`` of one finite float (what the levelling clips: its inputs are checked
+    finite), without its call overhead: ``max`` then ``min``, a tie keeping ``x`` as numpy's
+    does (signed zeros included)."""
+    return min(max(x, low), high)
 
 
 def _check(name: str, value: object, bounds: tuple[float, float], unit: str,
@@ -192,8 +190,7 @@ def tilt_from_quat(quat: ArrayLike, yaw: float = 0.0) -> tuple[float, float]:
     :raises ValueError: unless four finite numbers of non-zero length.
     """
     q = np.asarray(quat, dtype=float)
-    # The length as np.linalg.norm computes it for a vector (sqrt of q.dot(q)), once.
-    norm = math.sqrt(q.dot(q)) if q.shape == (4,) else 0.0
+    norm = vector_norm(q) if q.shape == (4,) else 0.0  # once
     if q.shape != (4,) or not np.isfinite(q).all() or norm < 1e-9:
         raise ValueError(f'quat must be four finite numbers (x, y, z, w), not all 0, got {quat!r}')
     # Python floats from here on: the same IEEE products as numpy scalars, without their cost.

@@ -21,7 +21,6 @@ Pure numpy; no ROS (the node passes message fields in).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -29,6 +28,7 @@ from numpy.typing import ArrayLike
 
 from hexapod_ros import names
 from hexapod_ros.core.gait.touchdown import contacts_from_forces, sole_positions
+from hexapod_ros.core.geometry import vector_norm
 from hexapod_ros.core.kinematics import Kinematics
 
 #: Sensor data older than this counts as missing [s]: the sim publishes the contacts and the
@@ -99,7 +99,7 @@ class FootSensing:
         :raises ValueError: unless four finite numbers of non-zero length.
         """
         q = _floats(quat)
-        norm = _norm(q) if q is not None and q.shape == (4,) else 0.0
+        norm = vector_norm(q) if q is not None and q.shape == (4,) else 0.0
         if q is None or q.shape != (4,) or not np.isfinite(q).all() or norm < 1e-9:
             raise ValueError(f'orientation must be four finite numbers, not all 0, got {quat!r}')
         self._attitude = (float(t), q / norm)
@@ -133,13 +133,6 @@ class FootSensing:
             return contacts, None
         feet = self._kin.fk(joints[1].reshape(names.NUM_LEGS, 3))
         return contacts, sole_positions(feet, attitude[1])
-
-
-def _norm(v: np.ndarray) -> float:
-    """``np.linalg.norm`` of a 1-D float vector, bit for bit (its own steps: the dot of the
-    raveled vector with itself, then the square root), without its overhead."""
-    x = v.ravel(order='K')
-    return math.sqrt(x.dot(x))
 
 
 def _floats(value: object) -> np.ndarray | None:

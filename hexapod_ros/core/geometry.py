@@ -26,6 +26,8 @@ Pure numpy; no ROS.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -39,7 +41,16 @@ __all__ = [
     'rot_z',
     'rpy_from_quat',
     'rpy_to_matrix',
+    'vector_norm',
 ]
+
+
+def vector_norm(v: np.ndarray) -> float:
+    """``np.linalg.norm`` of a 1-D float64 vector, bit for bit (its own steps for one: the dot
+    of the raveled vector with itself, then the square root), without its call overhead (the
+    per-tick quaternions of the gait and the IK)."""
+    x = v.ravel(order='K')
+    return math.sqrt(x.dot(x))
 
 
 def _axis_rotation(angle: ArrayLike, i: int, j: int) -> np.ndarray:

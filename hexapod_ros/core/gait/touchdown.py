@@ -93,12 +93,11 @@ serve body-height and levelling work.  Pure numpy; vectorised over the six legs.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import ArrayLike
 
 from hexapod_ros import names
+from hexapod_ros.core.geometry import vector_norm
 
 #: Swing progress after which a swing is in its descending half (the apex is at 1/2).
 DESCENDING_FROM = 0.5
@@ -140,11 +139,7 @@ def sole_positions(feet_base: ArrayLike, body_quat: ArrayLike) -> np.ndarray:
         raise ValueError(f'feet_base must be a finite ({names.NUM_LEGS}, 3) array [m], got '
                          f'{_describe(feet_base)}')
     ok = q is not None and q.shape == (4,) and bool(np.isfinite(q).all())
-    if ok:  # = np.linalg.norm(q), bit for bit (its own steps), without its overhead
-        v = q.ravel(order='K')
-        norm = math.sqrt(v.dot(v))
-    else:
-        norm = 0.0
+    norm = vector_norm(q) if ok else 0.0
     if not (ok and norm >= 1e-9):
         raise ValueError(f'body_quat must be four finite numbers (x, y, z, w), not all 0, got '
                          f'{_describe(body_quat)}')
