@@ -316,6 +316,11 @@ class LoadCompensation:
         """(6, 3) the offset the last call added to the angles [rad] (a copy)."""
         return self._offset.copy()
 
+    @property
+    def has_offset(self) -> bool:
+        """True while some offset is left (:attr:`offset` not all 0), without copying it."""
+        return bool(self._offset.any())
+
     def reset(self) -> None:
         """Forget the commanded angles and the offset (the next :meth:`update` starts afresh)."""
         self._history.clear()
@@ -494,7 +499,7 @@ class CommandCompensation:
             self._lc.restart_motion()
             dt = min(max(dt, 0.0), self.max_gap)
         if not self.ready:
-            if not self._lc._offset.any():  # (the offset itself, not the property's copy)
+            if not self._lc.has_offset:
                 self._lc.restart_motion()
                 return q
             return self._lc.release(q, dt)
