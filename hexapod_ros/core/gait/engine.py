@@ -516,8 +516,7 @@ class GaitEngine:
         command, the neutral points, the patterns or the parameters; all replaced, never
         modified in place).  Do not modify the result."""
         key = (self._cmd, self._neutral, self._pattern, self._pending, self._params)
-        last = self._clamped
-        if last is None or any(a is not b for a, b in zip(last[0], key, strict=True)):
+        if not _same_objects(self._clamped, key):
             self._clamped = (key, self._clamp(self._cmd))
         return self._clamped[1]
 
@@ -526,11 +525,10 @@ class GaitEngine:
         the clamped command ``target`` (made again only when it or the neutral points are new
         objects: neither is modified in place)."""
         key = (target, self._neutral)
-        last = self._velocity
-        if last is None or last[0][0] is not target or last[0][1] is not self._neutral:
+        if not _same_objects(self._velocity, key):
             sx, sy = foot_velocity(target, self._neutral)
-            last = self._velocity = (key, (sx, sy, np.hypot(sx, sy)))
-        return last[1]
+            self._velocity = (key, (sx, sy, np.hypot(sx, sy)))
+        return self._velocity[1]
 
     def _update_twist(self, h: float) -> np.ndarray | None:
         """Move the twist one sub-step of ``h`` seconds towards the clamped, governed command;
@@ -569,3 +567,11 @@ class GaitEngine:
         )
         self._pattern, self._pending = new, None
         self._legs.new_pattern()
+
+
+def _same_objects(cached: tuple[tuple[object, ...], object] | None,
+                  key: tuple[object, ...]) -> bool:
+    """Whether ``cached`` (``(key, value)`` or None) was made from the very objects of ``key``
+    (identity: the engine replaces its command, neutral points, patterns and parameters, it
+    never modifies them in place)."""
+    return cached is not None and all(a is b for a, b in zip(cached[0], key, strict=True))
