@@ -3,6 +3,7 @@ joint tracking, contact forces, accessors and divergence detection."""
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -320,22 +321,6 @@ def test_runaway_speed_is_diverged(hm: HexapodModel, stand_pose) -> None:
     assert reason is not None and 'speed' in reason, f'60 rad/s > 50 must diverge, got {reason}'
 
 
-def _exact_divergence_reason(sim: Simulation) -> str | None:
-    """divergence_reason's checks spelled out, without its cheap first test."""
-    d = sim.data
-    for what in ('qpos', 'qvel', 'qacc'):
-        if not np.all(np.isfinite(getattr(d, what))):
-            return f'non-finite {what}'
-    speed = float(np.abs(d.qvel).max())
-    if speed > sim.max_speed:
-        return f'speed {speed:.3g} above {sim.max_speed:.3g}'
-    for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-              mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADCTRL):
-        if d.warning[w].number > 0:
-            return f'MuJoCo warning {w.name} ({d.warning[w].number}x)'
-    return None
-
-
 @pytest.mark.parametrize('array, value', [
     ('qpos', np.nan), ('qpos', np.inf), ('qpos', 1e300), ('qpos', -np.finfo(float).max),
     ('qpos', 1e-310), ('qvel', -np.inf), ('qvel', 50.0), ('qvel', np.finfo(float).max),
@@ -355,11 +340,17 @@ def test_divergence_reason_is_the_exact_checks(hm: HexapodModel, stand_pose, arr
     getattr(sim.data, array)[5] = value  # two of them: their sum can overflow
     with warnings.catch_warnings():
         warnings.simplefilter('error')  # none from the cheap test
-        assert sim.divergence_reason() == _exact_divergence_reason(sim)
+        reason = sim.divergence_reason()
+    assert reason == sim._divergence_reason_exact()
+    bad = not math.isfinite(value) or (array == 'qvel' and abs(value) > max_speed)
+    assert (reason is not None) == bad, (
+        f'{array} = {value!r} with max_speed {max_speed}: expected '
+        f'{"a reason" if bad else "none"}, got {reason!r}')
     sim.reset(joint_angles=stand_pose)
     sim.data.warning[mujoco.mjtWarning.mjWARN_BADCTRL].number = 2
-    assert sim.divergence_reason() == _exact_divergence_reason(sim) == (
-        'MuJoCo warning mjWARN_BADCTRL (2x)')
+    assert sim.divergence_reason() == 'MuJoCo warning mjWARN_BADCTRL (2x)'
+
+
 
 
 def test_efforts_are_the_clamped_pid_output(hm: HexapodModel, stand_pose) -> None:

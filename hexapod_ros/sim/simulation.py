@@ -465,6 +465,11 @@ class Simulation:
                 and speed <= self.max_speed
                 and self._warning_number[self._bad_warnings].tobytes() == self._no_warnings):
             return None
+        return self._divergence_reason_exact()
+
+    def _divergence_reason_exact(self) -> str | None:
+        """:meth:`divergence_reason`'s checks one by one (they say why), without its cheap
+        first test."""
         d = self.data
         for what in ('qpos', 'qvel', 'qacc'):
             if not np.all(np.isfinite(getattr(d, what))):
