@@ -138,3 +138,36 @@ def test_broadcasting_over_leading_dims() -> None:
     assert np.allclose(back, rpy), 'batched round trip failed'
     # Scalars broadcast against arrays.
     assert g.rpy_to_matrix(0.1, np.zeros(7), 0.0).shape == (7, 3, 3), 'scalar/array broadcast'
+
+
+@given(st.tuples(*[st.floats(-1e150, 1e150, allow_nan=False)] * 4))
+@settings(max_examples=300, deadline=None)
+def test_unit_quaternion_is_the_quaternion_over_np_linalg_norm(q: tuple[float, ...]) -> None:
+    """Bit for bit ``q / np.linalg.norm(q)`` for every quaternion long enough, None for the
+    others (the attitude check of the gait, the levelling and the sim)."""
+    a = np.array(q)
+    norm = np.linalg.norm(a)
+    got = g.unit_quaternion(a)
+    if norm < g.MIN_QUAT_NORM:
+        assert got is None, f'{q}: length {norm} < {g.MIN_QUAT_NORM} should be refused'
+    else:
+        assert got is not None and got.tobytes() == (a / norm).tobytes(), (
+            f'{q}: expected {a / norm}, got {got}')
+        assert got is not a, "a new array, not the caller's"
+
+
+@pytest.mark.parametrize('value', [
+    [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0, 0.0], [[0.0, 0.0], [0.0, 1.0]], [0.0, 0.0, np.nan, 1.0],
+    [0.0, np.inf, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1e-10], ['0', '0', '0', '1'],
+    'abcd', None, [0.0, 0.0, [0.0], 1.0],
+])
+def test_unit_quaternion_refuses_what_is_no_attitude(value) -> None:
+    assert g.unit_quaternion(value) is None, f'{value!r} is not four finite numbers, not all 0'
+
+
+def test_unit_quaternion_takes_any_four_numbers() -> None:
+    for value in ([0, 0, 0, 2], (0.0, 0.0, 0.0, 2.0), np.array([0, 0, 0, 2], np.int32),
+                  np.array([0.0, 0.0, 0.0, 2.0], np.float32), [False, False, False, True]):
+        got = g.unit_quaternion(value)
+        assert got is not None and got.dtype == np.float64 and got.tolist() == [0, 0, 0, 1], (
+            f'{value!r} should give (0, 0, 0, 1), got {got}')

@@ -57,7 +57,7 @@ from numpy.typing import ArrayLike
 
 from hexapod_ros import names
 from hexapod_ros.core.gait.touchdown import ground_plane
-from hexapod_ros.core.geometry import vector_norm
+from hexapod_ros.core.geometry import unit_quaternion
 from hexapod_ros.core.kinematics import DEFAULT_STANCE_RADIUS, Kinematics
 
 __all__ = [
@@ -189,12 +189,11 @@ def tilt_from_quat(quat: ArrayLike, yaw: float = 0.0) -> tuple[float, float]:
 
     :raises ValueError: unless four finite numbers of non-zero length.
     """
-    q = np.asarray(quat, dtype=float)
-    norm = vector_norm(q) if q.shape == (4,) else 0.0  # once
-    if q.shape != (4,) or not np.isfinite(q).all() or norm < 1e-9:
+    unit = unit_quaternion(quat)
+    if unit is None:
         raise ValueError(f'quat must be four finite numbers (x, y, z, w), not all 0, got {quat!r}')
     # Python floats from here on: the same IEEE products as numpy scalars, without their cost.
-    x, y, z, w = (q / norm).tolist()
+    x, y, z, w = unit.tolist()
     up = (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y))
     c, s = math.cos(yaw), math.sin(yaw)
     v = (c * up[0] - s * up[1], s * up[0] + c * up[1], up[2])  # Rz(yaw) up

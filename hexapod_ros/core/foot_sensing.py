@@ -27,8 +27,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hexapod_ros import names
+from hexapod_ros.core.checks import float_array
 from hexapod_ros.core.gait.touchdown import contacts_from_forces, sole_positions
-from hexapod_ros.core.geometry import vector_norm
+from hexapod_ros.core.geometry import unit_quaternion
 from hexapod_ros.core.kinematics import Kinematics
 
 #: Sensor data older than this counts as missing [s]: the sim publishes the contacts and the
@@ -62,7 +63,7 @@ class FootSensing:
 
         :raises ValueError: unless six finite numbers (nothing is stored then).
         """
-        f = _floats(forces)
+        f = float_array(forces)
         if f is None or f.shape != (names.NUM_LEGS,) or not np.isfinite(f).all():
             raise ValueError(f'foot forces must be {names.NUM_LEGS} finite numbers [N], got '
                              f'{len(forces) if hasattr(forces, "__len__") else forces!r} values')
@@ -75,7 +76,7 @@ class FootSensing:
         :raises ValueError: a joint of the URDF is missing, the lengths differ, or an angle is
             not finite (nothing is stored then).
         """
-        pos = _floats(positions)
+        pos = float_array(positions)
         if pos is None or pos.ndim != 1 or len(joint_names) != pos.size:
             raise ValueError(f'joint states need one position per name, got {len(joint_names)} '
                              f'names')
@@ -98,11 +99,10 @@ class FootSensing:
 
         :raises ValueError: unless four finite numbers of non-zero length.
         """
-        q = _floats(quat)
-        norm = vector_norm(q) if q is not None and q.shape == (4,) else 0.0
-        if q is None or q.shape != (4,) or not np.isfinite(q).all() or norm < 1e-9:
+        q = unit_quaternion(quat)
+        if q is None:
             raise ValueError(f'orientation must be four finite numbers, not all 0, got {quat!r}')
-        self._attitude = (float(t), q / norm)
+        self._attitude = (float(t), q)
 
     @property
     def quat(self) -> np.ndarray | None:
@@ -133,17 +133,3 @@ class FootSensing:
             return contacts, None
         feet = self._kin.fk(joints[1].reshape(names.NUM_LEGS, 3))
         return contacts, sole_positions(feet, attitude[1])
-
-
-def _floats(value: object) -> np.ndarray | None:
-    """``value`` as a float array, or None unless it holds numbers (see :func:`_numbers`)."""
-    if type(value) is np.ndarray and value.dtype == np.float64:
-        return value  # the common case (a message's numbers), without converting twice
-    return np.asarray(value, dtype=float) if _numbers(value) else None
-
-
-def _numbers(value: object) -> bool:
-    try:
-        return np.asarray(value).dtype.kind in 'biuf'
-    except (TypeError, ValueError):
-        return False

@@ -31,7 +31,10 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from hexapod_ros.core.checks import float_array
+
 __all__ = [
+    'MIN_QUAT_NORM',
     'matrix_from_quat',
     'matrix_to_rpy',
     'quat_from_matrix',
@@ -41,16 +44,28 @@ __all__ = [
     'rot_z',
     'rpy_from_quat',
     'rpy_to_matrix',
-    'vector_norm',
+    'unit_quaternion',
 ]
 
 
-def vector_norm(v: np.ndarray) -> float:
-    """``np.linalg.norm`` of a 1-D float64 vector, bit for bit (its own steps for one: the dot
-    of the raveled vector with itself, then the square root), without its call overhead (the
-    per-tick quaternions of the gait and the IK)."""
-    x = v.ravel(order='K')
-    return math.sqrt(x.dot(x))
+#: A quaternion shorter than this is refused (its direction is noise) [-].
+MIN_QUAT_NORM = 1e-9
+
+
+def unit_quaternion(value: object) -> np.ndarray | None:
+    """``value``, a quaternion (x, y, z, w), over its length: a new ``(4,)`` float array; or
+    None unless four finite numbers of length >= :data:`MIN_QUAT_NORM` (the one check of the
+    attitudes the gait, the levelling and the sim take).
+
+    The length is ``np.linalg.norm``'s bit for bit (its own steps for one vector: the dot
+    of the raveled vector with itself, then the square root), without its call overhead
+    (per tick in the gait and the IK)."""
+    q = float_array(value)
+    if q is None or q.shape != (4,) or not np.isfinite(q).all():
+        return None
+    x = q.ravel(order='K')
+    norm = math.sqrt(x.dot(x))
+    return q / norm if norm >= MIN_QUAT_NORM else None
 
 
 def _axis_rotation(angle: ArrayLike, i: int, j: int) -> np.ndarray:

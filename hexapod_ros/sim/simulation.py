@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hexapod_ros import names
+from hexapod_ros.core.geometry import unit_quaternion
 from hexapod_ros.core.joint_limits import JointLimits
 from hexapod_ros.core.pid import PAPER_GAINS, PID
 from hexapod_ros.sim import actuator
@@ -141,11 +142,11 @@ class Simulation:
         self._qpos, self._qvel, self._qacc = d.qpos, d.qvel, d.qacc
         self._warning_number = d.warning.number
         runs = [_run(a) for a in (self._qadr, self._dadr, self._act)]
-        #: (joint angles, joint velocities, motor controls) views, None unless the three address
-        #: sets are ascending runs (they are in every model build_model makes).
-        self._joint_views = (
-            None if None in runs
-            else (d.qpos[runs[0]], d.qvel[runs[1]], d.ctrl[runs[2]]))
+        if None in runs:  # build_model adds the 18 joints and their motors in order
+            raise ValueError("the joints' qpos, dof and actuator addresses must each be one "
+                             'ascending run (as build_model makes them)')
+        #: (joint angles, joint velocities, motor controls): views of MuJoCo's arrays.
+        self._joint_views = (d.qpos[runs[0]], d.qvel[runs[1]], d.ctrl[runs[2]])
         self._bad_warnings = np.array([int(w) for w in _DIVERGENCE_WARNINGS])
         self._no_warnings = bytes(self._warning_number[self._bad_warnings].nbytes)
         self._finite_scale = (np.full(self.model.nq, 2.0**-20), np.full(self.model.nv, 2.0**-20))
@@ -176,10 +177,9 @@ class Simulation:
             if joint_angles is None
             else self._joint_vector(joint_angles, 'joint_angles')
         )
-        quat = np.asarray(base_quat, dtype=float)
-        if quat.shape != (4,) or not np.all(np.isfinite(quat)) or np.linalg.norm(quat) < 1e-9:
-            raise ValueError(f'base_quat must be a finite non-zero (x, y, z, w), got {quat}')
-        quat = quat / np.linalg.norm(quat)
+        quat = unit_quaternion(base_quat)
+        if quat is None:
+            raise ValueError(f'base_quat must be a finite non-zero (x, y, z, w), got {base_quat}')
         if base_xyz is None:
             xyz = np.array([0.0, 0.0, self.settle_height(q, quat)])
         else:
@@ -306,9 +306,6 @@ class Simulation:
     def control_step(self) -> None:
         """One control period: PID torque from the current state, then ``n_substeps`` physics
         steps holding it (clipped at each by the torque-speed line when ``torque_speed_limit``)."""
-        if self._joint_views is None:
-            self._control_step_indexed()
-            return
         m, d = self.model, self.data
         q, qdot, ctrl = self._joint_views
         tau = self.pid.update(self._targets, q, qdot, self._dt)
@@ -321,19 +318,6 @@ class Simulation:
         for _ in range(self._n_substeps):  # the drive's limit follows the speed
             limit(tau, qdot, out=ctrl)
             mujoco.mj_step(m, d)
-
-    def _control_step_indexed(self) -> None:
-        """:meth:`control_step` for joint addresses that are not ascending runs (no views)."""
-        d = self.data
-        tau = self.pid.update(self._targets, d.qpos[self._qadr], d.qvel[self._dadr], self._dt)
-        self._tau[:] = tau
-        if not self.torque_speed_limit:
-            d.ctrl[self._act] = tau
-            mujoco.mj_step(self.model, d, nstep=self._n_substeps)
-            return
-        for _ in range(self._n_substeps):
-            d.ctrl[self._act] = self._limit(tau, d.qvel[self._dadr])
-            mujoco.mj_step(self.model, d)
 
     def run(self, seconds: float) -> int:
         """Unpaced: as many control steps as make ``seconds`` of sim time; returns the count."""

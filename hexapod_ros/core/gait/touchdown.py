@@ -97,7 +97,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hexapod_ros import names
-from hexapod_ros.core.geometry import vector_norm
+from hexapod_ros.core.checks import float_array, is_array, is_numeric
+from hexapod_ros.core.geometry import unit_quaternion
 
 #: Swing progress after which a swing is in its descending half (the apex is at 1/2).
 DESCENDING_FROM = 0.5
@@ -109,9 +110,7 @@ def contacts_from_forces(forces: ArrayLike, threshold: float) -> np.ndarray:
     :param forces: ``(6,)`` foot normal forces [N], leg k at index k.
     :raises ValueError: unless ``forces`` is six finite numbers.
     """
-    if _is_array(forces, np.float64, (names.NUM_LEGS,)) and np.isfinite(forces).all():
-        return forces > threshold  # the common case, without the generic checks' overhead
-    f = np.asarray(forces, dtype=float) if _numeric(forces) else None
+    f = float_array(forces)
     if f is None or f.shape != (names.NUM_LEGS,) or not np.isfinite(f).all():
         raise ValueError(
             f'foot forces must be {names.NUM_LEGS} finite numbers [N], one per leg, got '
@@ -130,20 +129,15 @@ def sole_positions(feet_base: ArrayLike, body_quat: ArrayLike) -> np.ndarray:
     :raises ValueError: unless ``feet_base`` is ``(6, 3)`` finite and ``body_quat`` four finite
         numbers of non-zero length.
     """
-    # An ndarray of the right dtype is its own np.asarray: the generic checks are skipped.
-    f = feet_base if _is_array(feet_base, np.float64, (names.NUM_LEGS, 3)) else (
-        np.asarray(feet_base, dtype=float) if _numeric(feet_base) else None)
-    q = body_quat if _is_array(body_quat, np.float64, (4,)) else (
-        np.asarray(body_quat, dtype=float) if _numeric(body_quat) else None)
+    f = float_array(feet_base)
     if f is None or f.shape != (names.NUM_LEGS, 3) or not np.isfinite(f).all():
         raise ValueError(f'feet_base must be a finite ({names.NUM_LEGS}, 3) array [m], got '
                          f'{_describe(feet_base)}')
-    ok = q is not None and q.shape == (4,) and bool(np.isfinite(q).all())
-    norm = vector_norm(q) if ok else 0.0
-    if not (ok and norm >= 1e-9):
+    q = unit_quaternion(body_quat)
+    if q is None:
         raise ValueError(f'body_quat must be four finite numbers (x, y, z, w), not all 0, got '
                          f'{_describe(body_quat)}')
-    x, y, z, w = (q / norm).tolist()  # Python floats: the same arithmetic, less overhead
+    x, y, z, w = q.tolist()  # Python floats: the same arithmetic, less overhead
     r00, r10 = 1 - 2 * (y * y + z * z), 2 * (x * y + z * w)
     r = np.array([  # body -> world; built flat and reshaped: cheaper than nested lists
         r00, 2 * (x * y - z * w), 2 * (x * z + y * w),
@@ -162,15 +156,13 @@ def check_soles(soles: ArrayLike) -> np.ndarray:
 
     :raises ValueError: unless it is a finite ``(6, 3)`` array.
     """
-    if _is_array(soles, np.float64, (names.NUM_LEGS, 3)) and np.isfinite(soles).all():
-        return soles.copy()  # the common case, without the generic checks' overhead
-    a = np.asarray(soles, dtype=float) if _numeric(soles) else None
-    if a is None or a.shape != (names.NUM_LEGS, 3) or not np.all(np.isfinite(a)):
+    a = float_array(soles)
+    if a is None or a.shape != (names.NUM_LEGS, 3) or not np.isfinite(a).all():
         raise ValueError(
             f'sole positions must be a finite ({names.NUM_LEGS}, 3) array [m], one row per leg '
             f'(or None), got {_describe(soles)}'
         )
-    return a.astype(float)
+    return a.copy()
 
 
 def ground_plane(feet_xy: ArrayLike, ground: ArrayLike) -> tuple[float, float, float]:
@@ -259,9 +251,9 @@ def check_contacts(contacts: ArrayLike) -> np.ndarray:
 
     :raises ValueError: unless it is six booleans (or six 0 / 1), one per leg.
     """
-    if _is_array(contacts, np.bool_, (names.NUM_LEGS,)):
+    if is_array(contacts, np.bool_, (names.NUM_LEGS,)):
         return contacts.copy()  # the common case, without the generic checks' overhead
-    c = np.asarray(contacts) if _numeric(contacts) else None
+    c = np.asarray(contacts) if is_numeric(contacts) else None
     ok = c is not None and c.shape == (names.NUM_LEGS,)
     if ok and c.dtype != bool:
         ok = c.dtype.kind in 'iuf' and bool(np.all((c == 0) | (c == 1)))
@@ -304,20 +296,6 @@ def reach_down(
     limit = planned - max_reach
     z_new = np.maximum(z - speed * h, limit)
     return z_new, z_new <= limit
-
-
-def _is_array(value: object, dtype: type, shape: tuple[int, ...]) -> bool:
-    """True for an ndarray of ``dtype`` and ``shape`` (what a check would turn it into)."""
-    return isinstance(value, np.ndarray) and value.dtype == dtype and value.shape == shape
-
-
-def _numeric(value: object) -> bool:
-    """True for values ``np.asarray`` turns into numbers (not strings, not ragged lists)."""
-    try:
-        a = np.asarray(value)
-    except (TypeError, ValueError):
-        return False
-    return a.dtype.kind in 'biuf'
 
 
 def _describe(value: object) -> str:
