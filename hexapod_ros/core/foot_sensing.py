@@ -111,25 +111,23 @@ class FootSensing:
 
     def fresh(self, t: float) -> dict[str, bool]:
         """Which of ``forces``, ``joints``, ``attitude`` arrived within ``max_age`` of ``t``."""
-        return {
-            k: v is not None and t - v[0] <= self.max_age
-            for k, v in (('forces', self._forces), ('joints', self._joints),
-                         ('attitude', self._attitude))
-        }
+        return {'forces': self._fresh(self._forces, t), 'joints': self._fresh(self._joints, t),
+                'attitude': self._fresh(self._attitude, t)}
+
+    def _fresh(self, reading: tuple[float, np.ndarray] | None, t: float) -> bool:
+        """Whether ``reading`` (``(received at [s], value)`` or None) is within ``max_age`` of
+        ``t`` (the one rule of :meth:`fresh` and :meth:`read`)."""
+        return reading is not None and t - reading[0] <= self.max_age
 
     def read(self, t: float, threshold: float) -> tuple[np.ndarray | None, np.ndarray | None]:
         """``(contacts, soles)`` for ``GaitEngine.step`` at time ``t`` [s]: contacts ``(6,)``
         bool (forces above ``threshold`` [N]) or ``None`` when the forces are missing or stale;
         soles ``(6, 3)`` [m] or ``None`` when there are no contacts, or the joint angles or the
         attitude are missing or stale."""
-        forces, joints, attitude = self._forces, self._joints, self._attitude
-        max_age = self.max_age
-        # = fresh(t), without building its dict
-        if forces is None or not t - forces[0] <= max_age:
+        if not self._fresh(self._forces, t):
             return None, None
-        contacts = contacts_from_forces(forces[1], threshold)
-        if (joints is None or not t - joints[0] <= max_age
-                or attitude is None or not t - attitude[0] <= max_age):
+        contacts = contacts_from_forces(self._forces[1], threshold)
+        if not (self._fresh(self._joints, t) and self._fresh(self._attitude, t)):
             return contacts, None
-        feet = self._kin.fk(joints[1].reshape(names.NUM_LEGS, 3))
-        return contacts, sole_positions(feet, attitude[1])
+        feet = self._kin.fk(self._joints[1].reshape(names.NUM_LEGS, 3))
+        return contacts, sole_positions(feet, self._attitude[1])
