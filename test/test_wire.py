@@ -223,3 +223,22 @@ def test_other_encapsulations_go_through_rclpy(index) -> None:
     read, msg = _readers()[index]
     with pytest.raises(ValueError, match=f'not a {type(msg).__name__}'):
         read(b'\x00\x03\x00\x00' + b'\x01' * 40)
+
+
+def test_a_writer_refuses_fields_out_of_message_order() -> None:
+    """The writer joins constant pieces and packed fields in the message's order: a layout
+    whose fields overlap or go back would put values at the wrong bytes, so it is refused."""
+    lay = wire._Layout()
+    stamp = lay.stamp()
+    first = lay.doubles(2)
+    second = lay.doubles(3)
+    msg = wire._Writer(lay, stamp, [(first, 2), (second, 3)])._fill((7, 9), [0.5, 1.5],
+                                                                   [2.5, 3.5, 4.5])
+    got = (struct.unpack_from('<iI', msg, 4 + stamp), struct.unpack_from('<2d', msg, 4 + first),
+           struct.unpack_from('<3d', msg, 4 + second), len(msg))
+    assert got == ((7, 9), (0.5, 1.5), (2.5, 3.5, 4.5), len(lay.template())), (
+        f'fields in order: each value at its own bytes, the template length kept; got {got}')
+    with pytest.raises(ValueError, match='fields must follow each other'):
+        wire._Writer(lay, stamp, [(second, 3), (first, 2)])
+    with pytest.raises(ValueError, match='fields must follow each other'):
+        wire._Writer(lay, stamp, [(first, 3), (first + 8, 2)])

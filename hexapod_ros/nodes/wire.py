@@ -114,17 +114,20 @@ class _Writer:
     def __init__(self, layout: _Layout, stamp: int | None, runs: Sequence[tuple[int, int]]):
         self._template = layout.template()
         self._stamp = None if stamp is None else _HEADER + stamp
-        self._runs = [(_HEADER + at, count) for at, count in runs]
-        fields = sorted(([] if self._stamp is None else [(self._stamp, _STAMP.size)])
-                        + [(at, 8 * count) for at, count in self._runs])
+        # The variable fields in the order _fill packs them: the stamp, then the runs.
+        fields = (([] if self._stamp is None else [(self._stamp, _STAMP.size)])
+                  + [(_HEADER + at, 8 * count) for at, count in runs])
         # the template cut around the variable fields: [piece, field, piece, ..., piece]
         self._pieces: list[bytes | None] = []
         end = 0
         for at, size in fields:
+            if at < end:  # (a layout puts the header first and the runs in order)
+                raise ValueError(f'fields must follow each other in the message: one at byte '
+                                 f'{at} overlaps or precedes the one ending at {end}')
             self._pieces += (self._template[end:at], None)
             end = at + size
         self._pieces.append(self._template[end:])
-        self._sizes = [8 * count for _, count in self._runs]
+        self._sizes = [8 * count for _, count in runs]
 
     def _fill(self, stamp: Stamp | None, *values) -> bytes:
         chunks = [] if self._stamp is None else [_STAMP.pack(*stamp)]
