@@ -73,9 +73,6 @@ class PID:
             if i_clamp is None
             else self._vector(i_clamp, 'i_clamp', allow_inf=True)
         )
-        # the negated limits, kept with them (set_limits): update's clamps need both
-        self._neg_limit = -self._limit
-        self._neg_i_clamp = -self._i_clamp
         self._i_term = np.zeros(self._n)
         self._e = np.zeros(self._n)
         self._tmp = np.zeros(self._n)
@@ -158,10 +155,8 @@ class PID:
         icl = None if i_clamp is None else self._vector(i_clamp, 'i_clamp', True)
         if lim is not None:
             self._limit[:] = lim
-            np.negative(self._limit, out=self._neg_limit)
         if icl is not None:
             self._i_clamp[:] = icl
-            np.negative(self._i_clamp, out=self._neg_i_clamp)
             np.clip(self._i_term, -self._i_clamp, self._i_clamp, out=self._i_term)
 
     def reset(self) -> None:
@@ -188,11 +183,11 @@ class PID:
         np.multiply(self._ki, e, out=tmp)
         np.multiply(tmp, dt, out=tmp)
         np.add(i_term, tmp, out=i_term)
-        np.maximum(i_term, self._neg_i_clamp, out=i_term)
+        np.maximum(i_term, -self._i_clamp, out=i_term)
         np.minimum(i_term, self._i_clamp, out=i_term)
         tau = self._kp * e
         tau += i_term
         np.multiply(self._kd, qdot, out=tmp)
         tau -= tmp
-        np.maximum(tau, self._neg_limit, out=tau)
+        np.maximum(tau, -self._limit, out=tau)
         return np.minimum(tau, self._limit, out=tau)
