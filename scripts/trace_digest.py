@@ -25,6 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
+#: The checkout this script is in: its code is digested, not an installed copy of the package
+#: (``scripts/setup.sh`` installs a copy into the venv that does not follow edits).
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
 #: The scenarios (keyword arguments of ``run_reference``), together touching every rule of the
 #: gait, the IK, the levelling, the load compensation and the simulation.
 SCENARIOS = (
@@ -62,6 +68,9 @@ def main(argv: list[str] | None = None) -> int:
     group.add_argument('--save', type=Path, help='write the digests to this JSON file')
     group.add_argument('--check', type=Path, help='compare with the digests in this JSON file')
     args = parser.parse_args(argv)
+    import hexapod_ros
+
+    print(f'digests of {Path(hexapod_ros.__file__).parent}', flush=True)
     digests = {}
     for scenario in SCENARIOS:
         key = json.dumps(scenario, sort_keys=True)
