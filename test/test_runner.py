@@ -136,4 +136,3 @@ def test_a_teardown_that_hangs_ends_with_every_stack_after_the_deadline() -> Non
         f'after the signal (the teardown deadline), got status {code} after {took:.2f} s')
     assert 'Timeout' in err and 'in close' in err and 'run_nodes' in err, (
         f"stderr should hold every thread's stack, the stuck close() in it, got:\n{err[-2000:]}")
-

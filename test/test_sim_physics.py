@@ -335,22 +335,22 @@ def test_divergence_reason_is_the_exact_checks(hm: HexapodModel, stand_pose, arr
     sim = Simulation(hm, max_speed=max_speed)
     sim.reset(joint_angles=stand_pose)
     sim.run(0.05)
-    assert sim.divergence_reason() is None
+    assert sim.divergence_reason() is None, 'a robot standing for 0.05 s has not diverged'
     getattr(sim.data, array)[3] = value
     getattr(sim.data, array)[5] = value  # two of them: their sum can overflow
     with warnings.catch_warnings():
         warnings.simplefilter('error')  # none from the cheap test
         reason = sim.divergence_reason()
-    assert reason == sim._divergence_reason_exact()
+    assert reason == sim._divergence_reason_exact(), (
+        f'the cheap test gave {reason!r}, the exact checks {sim._divergence_reason_exact()!r}')
     bad = not math.isfinite(value) or (array == 'qvel' and abs(value) > max_speed)
     assert (reason is not None) == bad, (
         f'{array} = {value!r} with max_speed {max_speed}: expected '
         f'{"a reason" if bad else "none"}, got {reason!r}')
     sim.reset(joint_angles=stand_pose)
     sim.data.warning[mujoco.mjtWarning.mjWARN_BADCTRL].number = 2
-    assert sim.divergence_reason() == 'MuJoCo warning mjWARN_BADCTRL (2x)'
-
-
+    assert sim.divergence_reason() == 'MuJoCo warning mjWARN_BADCTRL (2x)', (
+        f'a bad-control warning should be the reason, got {sim.divergence_reason()!r}')
 
 
 def test_efforts_are_the_clamped_pid_output(hm: HexapodModel, stand_pose) -> None:
