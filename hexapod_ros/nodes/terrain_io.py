@@ -122,14 +122,13 @@ class GaitSensors:
         # real_time_factor 0.6); deserializing each with rclpy cost the gait ~8 % of a core.
         # They are read straight from the bytes (hexapod_ros.nodes.wire).
         joints = wire.JointStateReader()
-        self._parse = {
-            'forces': lambda data: (wire.read_float64_array(data),),
-            'joints': lambda data: joints.read(data)[1:],
-            'attitude': lambda data: (wire.read_imu_orientation(data)[1],),
-        }
-        # (stream, parse, FootSensing method), looked up once rather than per message.
-        self._streams = [(what, parse, getattr(self.sensing, what))
-                         for what, parse in self._parse.items()]
+        # (stream, parse, the FootSensing method that takes it), bound once.
+        self._streams = [
+            ('forces', lambda data: (wire.read_float64_array(data),), self.sensing.forces),
+            ('joints', lambda data: joints.read(data)[1:], self.sensing.joints),
+            ('attitude', lambda data: (wire.read_imu_orientation(data)[1],),
+             self.sensing.attitude),
+        ]
         self._readers = PolledReaders(node, names.GAIT_SENSOR_READERS)
         for what, kind, topic in (
                 ('forces', Float64MultiArray, names.FOOT_CONTACTS_TOPIC),
